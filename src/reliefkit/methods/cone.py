@@ -31,6 +31,7 @@ import numpy as np
 
 from .._numba import device, kernel, prange
 from ..materials.conemap import cone_map
+from ..materials.maps import TextureMap
 from ..materials.sampling import bilinear_rg
 from ._march import search_columns
 from .registry import Method, Param, register
@@ -93,6 +94,12 @@ def _prepare(field, *, cone_steps, binary_steps):
     return texture, precompute
 
 
+def _textures(field, texture):
+    return (TextureMap("rk_cone_map", (texture,), "float32", ("height", "relaxed cone ratio"),
+                       "h = R; c = G (horizontal texture units per unit of normalised height)",
+                       mipmaps="auto", wrap=field.wrap, rounding="float32, as built"),)
+
+
 def _kernel(field, rays, prepared, *, cone_steps, binary_steps):
     pu, pv, vu, vv, vh, t_max = search_columns(rays)
     n = pu.shape[0]
@@ -118,4 +125,5 @@ register(Method(
     ),
     kernel=_kernel,
     prepare=_prepare,
+    textures=_textures,
 ))

@@ -37,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._numba import kernel, prange
+from ..materials.maps import TextureMap
 from ..materials.pyramid import min_max_pyramid
 from ._walk import trace_ray
 from .hits import Precompute
@@ -62,6 +63,13 @@ def _prepare(field, *, pyramid):
     report = Precompute(name="min-max pyramid", seconds=built.build_seconds,
                         nbytes=built.nbytes, cached=cached)
     return built, report
+
+
+def _textures(field, pyramid):
+    return (TextureMap("rk_pyramid", tuple(pyramid.maxima), "float32", ("window maximum",),
+                       "max of h over the (2^(L+1) - 1)^2 cells centred on a cell, layer L",
+                       filtering="nearest", wrap=field.wrap, rounding="float32, as built",
+                       layout="array"),)
 
 
 def walk(field, rays, pyramid):
@@ -105,4 +113,5 @@ register(Method(
     ),
     kernel=_kernel,
     prepare=_prepare,
+    textures=_textures,
 ))

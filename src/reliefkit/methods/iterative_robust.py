@@ -62,6 +62,7 @@ import numpy as np
 
 from .._numba import kernel, prange
 from ..materials import conemap
+from ..materials.maps import TextureMap
 from ..materials.pyramid import min_max_pyramid
 from ..materials.sampling import bilinear_rg
 from ._walk import trace_ray
@@ -190,6 +191,19 @@ def _prepare(field, **params):
     return (texture, pyramid.maxima), report
 
 
+def _textures(field, data):
+    texture, maxima = data
+    return (
+        TextureMap("rk_cone_map", (texture,), "float32", ("height", "relaxed cone ratio"),
+                   "h = R; c = G (horizontal texture units per unit of normalised height)",
+                   mipmaps="auto", wrap=field.wrap, rounding="float32, as built"),
+        TextureMap("rk_pyramid", tuple(maxima), "float32", ("window maximum",),
+                   "max of h over the (2^(L+1) - 1)^2 cells centred on a cell, layer L",
+                   filtering="nearest", wrap=field.wrap, rounding="float32, as built",
+                   layout="array"),
+    )
+
+
 def _kernel(field, rays, prepared, *, max_steps, walk_below, refine_steps, threshold, tolerance):
     texture, maxima = prepared
     p0 = rays.p0
@@ -225,4 +239,5 @@ register(Method(
     ),
     kernel=_kernel,
     prepare=_prepare,
+    textures=_textures,
 ))

@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..materials.field import HeightField
+from ..materials.maps import TextureMap
 from .hits import Hits, Precompute
 from .rays import make_rays
 
@@ -68,7 +69,9 @@ class Method:
 
     ``kernel(field, rays, prepared, **params)`` returns ``(t, fetches, iterations, converged)``
     for the flat rays; ``prepare(field, **params)``, when given, builds precomputed data once per
-    height field and returns ``(data, Precompute)``.
+    height field and returns ``(data, Precompute)``; ``textures(field, data)`` gives the
+    :class:`~reliefkit.materials.maps.TextureMap` s its shader samples besides the height map
+    (uploaded by the GL backend, written by ``reliefkit bake``).
     """
 
     name: str
@@ -81,6 +84,7 @@ class Method:
     #: the normal used in shading: read from the normal map, or the polygon's own (``flat``)
     shading_normal: Literal["map", "geometric"] = "map"
     prepare: Callable[..., tuple[Any, Precompute]] | None = None
+    textures: Callable[[HeightField, Any], tuple[TextureMap, ...]] | None = None
 
     def defaults(self) -> dict[str, Any]:
         return {p.name: p.default for p in self.params}
@@ -129,8 +133,11 @@ def names() -> list[str]:
 _PREPARED: dict[tuple[str, str, tuple[Any, ...]], tuple[Any, Precompute]] = {}
 
 
-def _prepared(method: Method, field: HeightField, params: dict[str, Any]) -> tuple[Any, Precompute]:
-    assert method.prepare is not None
+def prepared_data(method: Method, field: HeightField,
+                  params: dict[str, Any]) -> tuple[Any, Precompute]:
+    """``method.prepare(field, **params)``, built once per field content and parameters."""
+    if method.prepare is None:
+        raise ValueError(f"method {method.name!r} precomputes nothing")
     key = (method.name, field.content_hash, tuple(sorted(params.items())))
     if key not in _PREPARED:
         if len(_PREPARED) > 32:
@@ -188,7 +195,7 @@ def trace(
     rays = make_rays(uv, view, scale, reference)
     prepared, precompute = (None, None)
     if method.prepare is not None:
-        prepared, precompute = _prepared(method, field, resolved)
+        prepared, precompute = prepared_data(method, field, resolved)
     t, fetches, iterations, converged = method.kernel(field, rays, prepared, **resolved)
     field.fetches += int(fetches.sum())
     uv_found = rays.p0 + t[:, None] * rays.view[:, :2]

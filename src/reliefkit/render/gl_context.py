@@ -168,3 +168,50 @@ def rgb_texture(array: np.ndarray, wrap: bool, *, mipmaps: bool = True):
     else:
         texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
     return texture
+
+
+_MAP_DTYPES = {"unorm8": "f1", "unorm16": "nu2", "float32": "f4"}
+
+
+def map_texture(spec):
+    """A :class:`~reliefkit.materials.maps.TextureMap` uploaded as its encoding says.
+
+    unorm maps go up as their integer texels (``GL_R8``/``GL_R16`` …, read as normalised
+    floats), so the shader reads exactly the quantised values the CPU kernels use; explicit mip
+    levels are written one by one; an ``array`` layout becomes a 2-D texture array, one layer
+    per level.
+    """
+    import moderngl
+
+    from ..materials.maps import codes
+
+    ctx = context()
+
+    def data(level: np.ndarray) -> bytes:
+        if spec.encoding == "float32":
+            return np.ascontiguousarray(level, dtype=np.float32).tobytes()
+        return np.ascontiguousarray(codes(level, spec.encoding)).tobytes()
+
+    rows, cols = spec.shape
+    dtype = _MAP_DTYPES[spec.encoding]
+    if spec.layout == "array":
+        payload = b"".join(data(level) for level in spec.levels)
+        texture = ctx.texture_array((cols, rows, len(spec.levels)), spec.components, payload,
+                                    dtype=dtype, alignment=1)
+        texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return texture
+    texture = ctx.texture((cols, rows), spec.components, data(spec.levels[0]), dtype=dtype,
+                          alignment=1)
+    texture.repeat_x = texture.repeat_y = spec.wrap
+    nearest = spec.filtering == "nearest"
+    if spec.mipmaps == "none":
+        texture.filter = ((moderngl.NEAREST, moderngl.NEAREST) if nearest
+                          else (moderngl.LINEAR, moderngl.LINEAR))
+        return texture
+    texture.build_mipmaps(max_level=len(spec.levels) - 1 if spec.mipmaps == "levels" else 1000)
+    if spec.mipmaps == "levels":
+        for k, level in enumerate(spec.levels[1:], start=1):
+            texture.write(data(level), level=k, alignment=1)
+    texture.filter = ((moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST) if nearest
+                      else (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR))
+    return texture
