@@ -13,7 +13,7 @@ from collections.abc import Sequence
 #: modules of reliefkit.cli, each with ``add_parser(subparsers)`` setting ``func`` on its parser
 SUBCOMMANDS: tuple[str, ...] = ("methods", "sweep", "results", "report", "claims", "turntable",
                                "survey", "ops", "render", "compare", "materials", "demo",
-                               "export_shader", "view")
+                               "export_shader", "view", "bake", "web")
 
 
 class CLIError(Exception):

@@ -9,6 +9,8 @@ from .. import methods as registry
 from .._atomic import write_text
 from ..shaders import has_method
 from ..shaders.export import TARGETS, export
+from ..shaders.threejs import export_threejs
+from . import CLIError
 
 
 def add_parser(sub) -> None:
@@ -22,8 +24,9 @@ def add_parser(sub) -> None:
     )
     parser.add_argument("--method", required=True,
                         choices=[n for n in registry.names() if has_method(n)])
-    parser.add_argument("--target", choices=tuple(TARGETS), default="glsl330",
-                        help="GLSL dialect (default: glsl330)")
+    parser.add_argument("--target", choices=(*TARGETS, "threejs"), default="glsl330",
+                        help="GLSL dialect, or threejs: an ES module with a loader for "
+                        "`reliefkit bake` output (default: glsl330)")
     parser.add_argument("--depth-map", action="store_true",
                         help="read the texture as a depth map (1 = deepest)")
     parser.add_argument("-o", "--output", help="file to write (default: standard output)")
@@ -31,7 +34,13 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    text = export(args.method, args.target, depth_map=args.depth_map)
+    if args.target == "threejs":
+        if args.depth_map:
+            raise CLIError("--depth-map does not apply to threejs: the module reads a bake, "
+                           "which converts depth maps (reliefkit bake --depth-map)")
+        text = export_threejs(args.method)
+    else:
+        text = export(args.method, args.target, depth_map=args.depth_map)
     if args.output:
         write_text(args.output, text)
         print(f"wrote {args.output}", file=sys.stderr)

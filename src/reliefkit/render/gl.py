@@ -12,6 +12,7 @@ The paper (``docs/paper.md``), formulas (1)–(5); DESIGN §2 for the convention
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -20,6 +21,7 @@ import numpy.typing as npt
 from .. import methods as registry
 from .. import shaders
 from ..materials.field import HeightField
+from ..materials.maps import TextureMap
 from ..methods.hits import Hits
 from ..methods.rays import make_rays
 from . import gl_context
@@ -48,6 +50,7 @@ def trace(
     scale: float = 0.1,
     reference: str = "bottom",
     height_format: str = "r32f",
+    maps: Sequence[TextureMap] | None = None,
     **params: Any,
 ) -> Hits:
     """Trace view rays with the GLSL shader of ``method`` (the GPU twin of ``reliefkit.trace``).
@@ -68,6 +71,9 @@ def trace(
         Where the polygon sits in the relief volume (DESIGN §2).
     height_format : {"r32f", "r16", "r8"}
         The height texture's format.
+    maps : sequence of TextureMap, optional
+        The method's textures to upload instead of those built from ``field`` (e.g. a bake's,
+        :meth:`reliefkit.bake.Baked.maps`).
     **params
         The method's parameters, as for :func:`reliefkit.trace`.
 
@@ -106,7 +112,7 @@ def trace(
 
     ctx = context()
     prog = gl_context.program("passes/trace.frag", method, {"RK_LOD0": True})
-    textures, precompute = method_textures(spec, field, resolved, height_format)
+    textures, precompute = method_textures(spec, field, resolved, height_format, maps)
     uv_tex = gl_context.float_texture(uv_grid.reshape(rows, cols, 2))
     view_tex = gl_context.float_texture(view_grid.reshape(rows, cols, 3))
     target = ctx.texture((cols, rows), 4, dtype="f4")
