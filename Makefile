@@ -4,6 +4,9 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 APT_PKGS := libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri glslang-tools xvfb xauth chromium chromium-driver
 
+# three.js and the PNG decoder of the browser tests and `reliefkit web`, pinned in package-lock.json
+NODE_DONE := node_modules/.package-lock.json
+
 .PHONY: setup demo test lint bench clean
 
 $(BIN)/python:
@@ -20,12 +23,21 @@ $(BIN)/python:
 	$(BIN)/python -m pip install -q -e ".[dev]"
 	touch .setup-done
 
-setup: .setup-done
+# npm ci only when node_modules is missing or older than the lock: no network after the first run
+$(NODE_DONE): package.json package-lock.json
+	@command -v npm >/dev/null 2>&1 || { \
+	  echo "installing Debian packages: nodejs npm"; \
+	  SUDO=""; [ "$$(id -u)" = 0 ] || SUDO=sudo; \
+	  $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q --no-install-recommends nodejs npm; }
+	npm ci --prefer-offline --no-audit --no-fund
+	touch $(NODE_DONE)
+
+setup: .setup-done $(NODE_DONE)
 
 demo: .setup-done
 	$(BIN)/reliefkit demo
 
-test: .setup-done
+test: .setup-done $(NODE_DONE)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/python -m pytest -n 2 --dist loadgroup
 
@@ -36,4 +48,4 @@ bench: .setup-done
 	$(BIN)/python benchmarks/bench_methods.py
 
 clean:
-	rm -rf $(VENV) .setup-done .pytest_cache .ruff_cache
+	rm -rf $(VENV) .setup-done .pytest_cache .ruff_cache node_modules

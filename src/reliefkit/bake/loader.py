@@ -72,22 +72,8 @@ class Baked:
 
     def maps(self, method: str) -> tuple[TextureMap, ...]:
         """The textures ``method``'s shader samples besides the height map, read from the files."""
-        out = []
-        for entry in self._method(method)["textures"]:
-            channels = tuple(entry["channels"])
-            levels = tuple(files.decode(self.folder / level["file"], entry["encoding"],
-                                        len(channels)) for level in entry["levels"])
-            for level, described in zip(levels, entry["levels"], strict=True):
-                if [level.shape[1], level.shape[0]] != described["size"]:
-                    raise ValueError(f"{self.folder / described['file']}: {level.shape[1]}x"
-                                     f"{level.shape[0]} texels, the sidecar says "
-                                     f"{described['size'][0]}x{described['size'][1]}")
-            out.append(TextureMap(entry["uniform"], levels, entry["encoding"], channels,
-                                  entry["decode"], filtering=entry["filtering"],
-                                  mipmaps=entry["mipmaps"],
-                                  wrap=entry["wrap"] == "REPEAT",
-                                  rounding=entry["rounding"], layout=entry["layout"]))
-        return tuple(out)
+        return tuple(read_texture(self.folder, entry)
+                     for entry in self._method(method)["textures"])
 
     def material(self) -> Material:
         """The baked maps as a :class:`~reliefkit.materials.material.Material` for rendering."""
@@ -95,6 +81,22 @@ class Baked:
             (*self.field.shape, 3), 0.5, dtype=np.float32)
         return Material(self.sidecar.get("source", "baked"), self.field, albedo, self.normals,
                         default_scale=self.scale)
+
+
+def read_texture(folder: Path, entry: dict[str, Any]) -> TextureMap:
+    """The :class:`TextureMap` a sidecar ``entry`` describes, its levels read from ``folder``."""
+    channels = tuple(entry["channels"])
+    levels = tuple(files.decode(folder / level["file"], entry["encoding"], len(channels))
+                   for level in entry["levels"])
+    for level, described in zip(levels, entry["levels"], strict=True):
+        if [level.shape[1], level.shape[0]] != described["size"]:
+            raise ValueError(f"{folder / described['file']}: {level.shape[1]}x{level.shape[0]} "
+                             f"texels, the sidecar says {described['size'][0]}x"
+                             f"{described['size'][1]}")
+    return TextureMap(entry["uniform"], levels, entry["encoding"], channels, entry["decode"],
+                      filtering=entry["filtering"], mipmaps=entry["mipmaps"],
+                      wrap=entry["wrap"] == "REPEAT", rounding=entry["rounding"],
+                      layout=entry["layout"])
 
 
 def load(folder: str | os.PathLike[str]) -> Baked:

@@ -20,8 +20,8 @@ from ..materials.field import HeightField
 from ..materials.maps import TextureMap, quantize
 from ..materials.material import Material
 from ..materials.normals import CONVENTIONS, normal_map
-from ..methods.registry import prepared_data
 from ..methods.rays import REFERENCE_PLANES
+from ..methods.registry import prepared_data
 from . import files
 
 #: the sidecar's file name in a baked folder
@@ -97,8 +97,9 @@ def _digest(spec: TextureMap, level: np.ndarray) -> str:
                           + np.ascontiguousarray(level).tobytes()).hexdigest()
 
 
-class _Files:
-    """File names for map levels: one file per distinct content, named after its uniform."""
+class TextureFiles:
+    """Writes maps into ``folder``: one file per distinct level content, named after its uniform
+    (``cone_map.png``, ``max_mip-0.png`` …; a second content under one uniform gets ``-2``)."""
 
     def __init__(self, folder: Path) -> None:
         self.folder = folder
@@ -116,6 +117,14 @@ class _Files:
         self.taken.add(name)
         self.by_digest[digest] = name
         return name
+
+    def texture(self, spec: TextureMap) -> dict[str, Any]:
+        """Write every level of ``spec``; its sidecar entry."""
+        stem = spec.uniform.removeprefix("rk_")
+        many = len(spec.levels) > 1
+        names = [self.write(f"{stem}-{k}" if many else stem, spec, level)
+                 for k, level in enumerate(spec.levels)]
+        return _texture_entry(spec, names)
 
 
 def _texture_entry(spec: TextureMap, names: Sequence[str]) -> dict[str, Any]:
@@ -294,22 +303,17 @@ def bake(
                                  "file_channels": "RGB", "filtering": "linear",
                                  "mipmaps": "auto"}
         step("albedo")
-        written = _Files(staged)
+        written = TextureFiles(staged)
         for name in names:
             spec = registry.get(name)
             values = resolved[name]
-            entries = []
+            entries: list[dict[str, Any]] = []
             if spec.prepare is not None:
                 if spec.textures is None:
                     raise ValueError(f"method {name!r} declares no textures for its "
                                      "precomputed data")
                 data, _ = prepared_data(spec, field, values)
-                for texture in spec.textures(field, data):
-                    stem = texture.uniform.removeprefix("rk_")
-                    many = len(texture.levels) > 1
-                    level_names = [written.write(f"{stem}-{k}" if many else stem, texture, level)
-                                   for k, level in enumerate(texture.levels)]
-                    entries.append(_texture_entry(texture, level_names))
+                entries = [written.texture(texture) for texture in spec.textures(field, data)]
             sidecar["methods"][name] = {
                 "kind": spec.kind,
                 "summary": spec.summary,

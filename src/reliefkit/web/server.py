@@ -149,7 +149,7 @@ class _Handler(BaseHTTPRequestHandler):
     server: ReliefServer
     protocol_version = "HTTP/1.1"
 
-    def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 - stdlib signature
+    def log_message(self, format: str, *args: Any) -> None:
         pass  # a page load is dozens of requests: keep the terminal for the URL and errors
 
     def _send(self, status: int, body: bytes, content_type: str) -> None:
