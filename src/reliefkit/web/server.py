@@ -225,16 +225,17 @@ class _Handler(BaseHTTPRequestHandler):
         query = parse_qs(url.query)
         name = Path(self.headers.get("X-Filename", "upload.png")).name or "upload.png"
         suffix = Path(name).suffix.lower()
-        try:
-            scale = float(query["scale"][0]) if "scale" in query else None
-            with tempfile.TemporaryDirectory(dir=self.server.workdir) as folder:
-                upload = Path(folder) / (Path(name).stem + (suffix if suffix in _SUFFIXES
-                                                            else ".png"))
+        with tempfile.TemporaryDirectory(dir=self.server.workdir) as folder:
+            upload = Path(folder) / (Path(name).stem + (suffix if suffix in _SUFFIXES
+                                                        else ".png"))
+            try:
+                scale = float(query["scale"][0]) if "scale" in query else None
                 upload.write_bytes(body)
                 read_image(upload)  # a clear error for a file that is not an image
                 info = self.server.bake(upload, scale, label=name)
-        except (ValueError, OSError) as error:
-            self._error(HTTPStatus.BAD_REQUEST, str(error).splitlines()[0] if str(error)
-                        else type(error).__name__)
-            return
+            except (ValueError, OSError) as error:
+                # the message names the upload as the user knows it, not the server's copy
+                text = (str(error).splitlines() or [type(error).__name__])[0]
+                self._error(HTTPStatus.BAD_REQUEST, text.replace(str(upload), name))
+                return
         self._json(info)
