@@ -27,7 +27,7 @@ const scene = new THREE.Scene();
 scene.background = new THREE.Color(0x1b1d22);
 const camera = new THREE.PerspectiveCamera(40, 1, 0.05, 100);
 camera.up.set(0, 0, 1);
-camera.position.set(0.3, -6.4, 4.4);
+camera.position.set(0.2, -5.4, 3.7);
 const controls = new OrbitControls(camera, renderer.domElement);
 controls.target.set(0, 0, 0.2);
 controls.update();
