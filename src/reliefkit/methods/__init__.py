@@ -25,6 +25,8 @@ from . import pom
 from . import relief
 from . import secant
 from . import cone
+from . import qdm
+from . import maxmip
 from . import iterative_robust
 from . import exact
 

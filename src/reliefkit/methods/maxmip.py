@@ -1,0 +1,144 @@
+"""``maxmip``: maximum mipmaps — hierarchical stepping on a max mip, the exact patch at the end.
+
+The ray goes down from the top of the relief volume through the nodes of the max mip
+(:mod:`reliefkit.materials.maxmip`), starting at its coarsest level (the 1×1 global maximum), as
+Tevs, Ihrke and Seidel traverse it. At each step it reads the max ``M`` of the node over its
+position and compares the ray with it where the ray leaves the node (the lowest point of the ray
+inside it):
+
+- above ``M`` there: the ray skips the node, to its exit, and goes up one level when the node it
+  enters lies under another parent;
+- at or below ``M``: the ray comes down to ``M`` (if it was above) and goes down one level;
+- at level 0 the node is one cell: its bilinear patch is read and intersected exactly (the
+  per-cell quadratic of ``exact``, :func:`reliefkit.methods._walk._solve_cell`); a root ends the
+  walk, a patch the ray passes over is skipped like a node.
+
+Every skip is conservative (a node's value is never below the field in its footprint), so the
+first root found is the visible crossing, the one ``exact`` finds. ``max_iterations`` caps the
+steps; the published traversal has no cap, so the default (4096, the maximum) never binds on the
+built-in materials. Where the cap ends the walk, the ray is still above the surface there
+(``converged`` false, ``t`` where it stopped).
+
+Fetch rule (DESIGN §2): each node read is one fetch, and so is each patch read (the four texels
+of a cell, one gather); ``iterations`` counts the same steps. At level 0 the patch is read in
+place of its node (the patch's max is its corners', so the node would tell nothing more). The
+max mip is built once per height field and reported as precomputation. The reference plane is
+ignored: the walk spans the relief volume from ``P0``.
+
+References
+----------
+Tevs, A., Ihrke, I., Seidel, H.-P. (2008). Maximum mipmaps for fast, accurate, and scalable
+dynamic height field rendering. I3D 2008, pp. 183–190.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._numba import kernel, prange
+from ..materials.maxmip import max_mip, node_max
+from ._quadtree import columns, locate, node_exit, routine, same_node
+from ._walk import _axis_step, _exit_t, _solve_cell
+from .registry import Method, Param, register
+
+#: the most steps a ray may be given
+MAX_ITERATIONS = 4096
+
+
+@routine
+def maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s,
+               max_iterations):
+    """One ray's traversal: ``(t, steps, finished)`` (see the module docstring)."""
+    t_max = s / vh
+    sx = _axis_step(vu, cols[0], t_max)
+    sy = _axis_step(vv, rows[0], t_max)
+    top = rows.shape[0] - 1
+    highest = max(top - 1, 0)  # the top node covers everything: skipping it ends the ray
+    t = t_max
+    ci, cj = locate(t, sx, sy, rows, cols, wrap, p0u, p0v, vu, vv)
+    level = top
+    steps = 0
+    while steps < max_iterations:
+        steps += 1
+        if level > 0:
+            plane = s * node_max(data, offsets, rows, cols, level, ci, cj, wrap) / vh
+            leave = node_exit(rows, cols, level, ci, cj, sx, sy, wrap, p0u, p0v, vu, vv)
+            if leave > plane:
+                # above the node's max all the way through it: skip to the next node
+                ci_old, cj_old = ci, cj
+                t = leave
+                ci, cj = locate(t, sx, sy, rows, cols, wrap, p0u, p0v, vu, vv)
+                if level < highest and not same_node(rows, cols, level + 1, ci, cj, ci_old,
+                                                     cj_old, wrap):
+                    level += 1
+            else:
+                if plane < t:
+                    t = plane
+                    ci, cj = locate(t, sx, sy, rows, cols, wrap, p0u, p0v, vu, vv)
+                level -= 1
+            continue
+        ex = _exit_t(cj, sx, cols[0], wrap, p0u, vu)
+        ey = _exit_t(ci, sy, rows[0], wrap, p0v, vv)
+        t_lo = min(max(ex, ey, 0.0), t)
+        found, root = _solve_cell(heights, wrap, ci, cj, t_lo, t, p0u, p0v, vu, vv, vh, s)
+        if found:
+            return min(max(root, 0.0), t_max), steps, True
+        if t_lo <= 0.0:
+            return 0.0, steps, True  # f(0) = s·h(P0) ≥ 0: only rounding hides a root at P0
+        ci_old, cj_old = ci, cj
+        if ex >= t_lo:
+            cj += sx
+        if ey >= t_lo:
+            ci += sy
+        t = t_lo
+        if highest >= 1 and not same_node(rows, cols, 1, ci, cj, ci_old, cj_old, wrap):
+            level = 1
+    return t, steps, False
+
+
+@kernel
+def _maxmip(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s, max_iterations,
+            t_out, fetches, converged):
+    for k in prange(p0u.shape[0]):
+        t, steps, finished = maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u[k],
+                                        p0v[k], vu[k], vv[k], vh[k], s, max_iterations)
+        t_out[k] = t
+        fetches[k] = steps
+        converged[k] = finished
+
+
+def _prepare(field, *, max_iterations):
+    mip, cached = max_mip(field)
+    return mip, mip.precompute(cached)
+
+
+def _textures(field, mip):
+    return (mip.texture(),)
+
+
+def _kernel(field, rays, mip, *, max_iterations):
+    p0u, p0v, vu, vv, vh = columns(rays)
+    n = p0u.shape[0]
+    t = np.empty(n)
+    fetches = np.empty(n, dtype=np.int32)
+    converged = np.empty(n, dtype=np.bool_)
+    _maxmip(field.heights, field.wrap, mip.data, mip.offsets, mip.rows, mip.cols, p0u, p0v, vu,
+            vv, vh, rays.scale, max_iterations, t, fetches, converged)
+    return t, fetches, fetches.copy(), converged
+
+
+register(Method(
+    name="maxmip",
+    kind="peer",
+    summary="maximum mipmaps: hierarchical stepping on a max mip from its coarsest level, the "
+            "exact bilinear patch at the finest",
+    reference="Tevs, Ihrke, Seidel 2008 (I3D)",
+    params=(
+        Param("max_iterations", MAX_ITERATIONS, "steps at most (node and patch reads, one fetch "
+              "each); the published traversal has none, so the default never binds",
+              minimum=1, maximum=MAX_ITERATIONS),
+    ),
+    kernel=_kernel,
+    prepare=_prepare,
+    textures=_textures,
+))
