@@ -51,8 +51,14 @@ def linear_resolution(name: str, view: np.ndarray, s: float, shape: tuple[int, i
         # it stops at |d| < threshold (|f| < threshold·s, |f'| ≥ V_h/2 on the planes here) or
         # on a bracket narrower than `tolerance` texels
         return max(2 * defaults["threshold"] * t_max, texels(defaults["tolerance"]))
-    if name == "exact":
-        return max(1e-9 * t_max, texels(1e-3))  # DESIGN §5: to 1e-3 texel
+    if name in {"exact", "maxmip"}:
+        # DESIGN §5: to 1e-3 texel (maxmip solves the same per-cell quadratic)
+        return max(1e-9 * t_max, texels(1e-3))
+    if name == "qdm":
+        # bisections of the one cell that brackets the root (all of [0, t_max] when vertical);
+        # a cell spans at most √2 texels along the ray
+        span = texels(np.sqrt(2.0)) if texels_per_t > 0 else t_max
+        return span * 2.0 ** -defaults["refinement_steps"]
     if name == "iterative":
         return 1e-9 * t_max  # used only at normal incidence, where two steps are exact
     # a later method: at least as fine as the coarsest linear search here (8 layers)

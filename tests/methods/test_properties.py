@@ -76,7 +76,7 @@ def own_residual_holds(name: str, field, hits, view, scale, params) -> np.ndarra
         return np.abs(d) < params["threshold"] + eps  # |h(P) − H| < threshold
     if name == "secant":
         return np.abs(d) <= params["tolerance"] + eps  # its |Δh| ≤ tolerance (height units)
-    if name == "cone":
+    if name in {"cone", "qdm"}:
         return d >= -eps  # a point under the surface was found
     if name == "steep":
         return d >= -eps  # the first sample under the surface
@@ -87,7 +87,7 @@ def own_residual_holds(name: str, field, hits, view, scale, params) -> np.ndarra
         width = params["tolerance"] / texels_per_t if texels_per_t > 0 else 0.0
         near = np.abs(d) < params["threshold"] + eps
         return near | bracket_within(field, hits, view, scale, width * (1 + 1e-6) + 1e-12)
-    if name == "exact":
+    if name in {"exact", "maxmip"}:
         # on the surface, or at P0 (f(0) = s·h(P0) ≥ 0: the ray starts under or on it)
         return (np.abs(d) < 1e-6) | ((hits.t == 0.0) & (d >= 0.0))
     # single-step methods and pom/relief: their one test is the search itself (DESIGN §3)
@@ -95,7 +95,7 @@ def own_residual_holds(name: str, field, hits, view, scale, params) -> np.ndarra
 
 
 #: methods whose ``converged`` may be false (their own stopping test can fail)
-MAY_NOT_CONVERGE = {"iterative", "iterative_robust", "secant", "cone"}
+MAY_NOT_CONVERGE = {"iterative", "iterative_robust", "secant", "cone", "qdm", "maxmip"}
 
 
 def check(name, field, uv, view, scale, reference):
