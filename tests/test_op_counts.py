@@ -27,6 +27,23 @@ def test_every_method_compiles_and_counts(method):
         assert loop.depth >= 1 and loop.line > 0
 
 
+def test_the_max_mip_peers_loops():
+    qdm = ops.method_ops("qdm")
+    descent = [loop for loop in qdm.loops if "max_iterations" in loop.source]
+    refine = [loop for loop in qdm.loops if "refinement_steps" in loop.source]
+    assert len(descent) == 1 and len(refine) == 1
+    assert refine[0].depth == descent[0].depth + 1  # the bisections end the descent
+    step = refine[0].per_iteration
+    # mid = (a + b)·0.5 (1 add, 1 mul), P = p0 + mid·V.xy (2 mul, 2 add), s·h − mid·V.z
+    # (2 mul, 1 add)
+    assert (step.mul, step.add, step.div, step.fetch) == (5, 4, 0, 1)
+    assert descent[0].per_iteration.fetch == 2  # a node read; a height read where a cell is tested
+    maxmip = ops.method_ops("maxmip")
+    walk = [loop for loop in maxmip.loops if "max_iterations" in loop.source]
+    # a node read, or a patch read: its four texels by texelFetch (one fetch by DESIGN §2)
+    assert len(walk) == 1 and walk[0].per_iteration.fetch == 5
+
+
 LOOP = """#version 400 core
 uniform sampler2D tex;
 uniform int n;

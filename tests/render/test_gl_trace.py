@@ -151,3 +151,43 @@ def test_no_context_is_one_clear_error(monkeypatch):
     with pytest.raises(gl.GLUnavailableError) as info:
         gl_context.context()
     assert "\n" not in str(info.value) and "eglGetDisplay failed" in str(info.value)
+
+
+def test_the_max_mip_uploads_as_its_16_bit_codes():
+    from reliefkit.materials.maps import codes
+    from reliefkit.materials.maxmip import max_mip
+    from reliefkit.render import gl_context
+
+    field = rk.HeightField(np.random.default_rng(4).random((24, 40)), "clamp")
+    mip, _ = max_mip(field)
+    texture = gl_context.map_texture(mip.texture())
+    try:
+        assert texture.dtype == "nu2" and texture.components == 1
+        for k, level in enumerate(mip.levels):
+            # GL's own mip chain: each level's size is the max mip's
+            back = np.frombuffer(texture.read(level=k, alignment=1), dtype=np.uint16)
+            np.testing.assert_array_equal(back.reshape(level.shape), codes(level, "unorm16"))
+    finally:
+        texture.release()
+
+
+@pytest.mark.parametrize("method", ["qdm", "maxmip"])
+@pytest.mark.parametrize("params", [{}, {"max_iterations": 6}])
+def test_max_mip_peers_match_the_cpu_on_a_clamped_odd_field(method, params):
+    # sizes that are no powers of two (levels fold an odd row and column) and rays that start
+    # beyond the clamped edges; capped, the walks stop at the same step
+    u = (np.arange(50) + 0.5) / 50
+    v = (np.arange(36) + 0.5) / 36
+    x, y = np.meshgrid(u, v)
+    heights = 0.5 + 0.3 * np.sin(5 * x + 1.3) * np.cos(7 * y) + 0.2 * np.cos(17 * x * y)
+    field = rk.HeightField(np.clip(heights, 0, 1), "clamp")
+    uv, view = rays(count_side=24, theta=(40.0, 70.0, 84.0), seed=3)
+    uv = uv * 1.4 - 0.2
+    cpu = rk.trace(method, field, uv, view, scale=0.1, **params)
+    gpu = gl.trace(method, field, uv, view, scale=0.1, **params)
+    assert np.mean(field.distance_texels(gpu.uv, cpu.uv) <= 0.05) >= 0.995
+    assert np.mean(gpu.fetches == cpu.fetches) >= 0.995
+    assert np.mean(gpu.iterations == cpu.iterations) >= 0.995
+    assert np.mean(gpu.converged == cpu.converged) >= 0.995
+    if params:
+        assert 0.05 < np.mean(~cpu.converged) < 0.95  # both kinds of ray are compared

@@ -42,6 +42,23 @@ _EXTRA_TEXTURES: dict[str, list[str]] = {
     "cone": ["rk_cone_map: RG32F, R = height, G = relaxed cone ratio (horizontal texture units "
              "per unit of normalised height; reliefkit.materials.conemap.cone_map), linear "
              "filtering, the height map's addressing."],
+    "qdm": [
+        "rk_max_mip: R16 unorm, nearest, its explicit mip levels the max mip of the bilinear "
+        "cells (reliefkit.materials.maxmip.max_mip(field).texture(); level 0 texel (i, j) = "
+        "the max of the four texels of cell (i, j), level k = the max over 2x2 of level k - 1, "
+        "GL's mip sizes, rounded up to 16-bit codes), read with texelFetch.",
+        "u_wrap: 1 if the height map tiles (REPEAT), 0 if it clamps (cells are indexed by "
+        "hand).",
+        "rk_pyramid: declared by the shared cell-walk include, not read: bind nothing.",
+    ],
+    "maxmip": [
+        "rk_max_mip: R16 unorm, nearest, its explicit mip levels the max mip of the bilinear "
+        "cells (reliefkit.materials.maxmip.max_mip(field).texture()), read with texelFetch.",
+        "rk_height_map is also read with texelFetch (the four texels of a cell's patch).",
+        "u_wrap: 1 if the height map tiles (REPEAT), 0 if it clamps (cells are indexed by "
+        "hand).",
+        "rk_pyramid: declared by the shared cell-walk include, not read: bind nothing.",
+    ],
     "iterative_robust": [
         "rk_cone_map: RG32F, R = height, G = relaxed cone ratio eroded by a 3x3 minimum "
         "(reliefkit.methods.iterative_robust's precomputation), linear filtering.",
