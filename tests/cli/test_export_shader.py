@@ -38,7 +38,8 @@ def test_exported_shader_compiles(method, target, tmp_path):
     for param in spec.params:  # every parameter and its default is documented in the header
         assert f"- {param.name} = " in text
     assert "TOWARD the eye" in text and "ref_factor" in text
-    for sampler in ("rk_cone_map", "rk_pyramid", "rk_max_mip"):  # extra textures are documented in the header
+    # extra textures are documented in the header
+    for sampler in ("rk_cone_map", "rk_pyramid", "rk_max_mip"):
         if f"uniform sampler2D {sampler}" in text or f"sampler2DArray {sampler}" in text:
             assert f"// - {sampler}:" in text
     shader = tmp_path / f"{method}_{target}.frag"

@@ -48,6 +48,7 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from .._numba import device
 from ..methods.hits import Precompute
@@ -91,7 +92,7 @@ def _axis_footprint(c: int, level: int, size: int, cells: int) -> tuple[int, int
 
 def _cell_maxima(heights: np.ndarray, wrap: bool) -> np.ndarray:
     """Max of the four corner texels of every cell, the corners indexed as sampled."""
-    across = np.empty_like(heights)  # the max along each cell's lower edge: texels j, j + 1
+    across = np.empty_like(heights)  # max of texels j and j + 1 of each row: a cell's x corners
     np.maximum(heights[:, :-1], heights[:, 1:], out=across[:, :-1])
     np.maximum(heights[:, -1], heights[:, 0] if wrap else heights[:, -1], out=across[:, -1])
     out = np.empty_like(heights)
@@ -205,7 +206,7 @@ class MaxMip:
         """The level-0 cells under texel ``(i, j)`` of ``level`` (see :func:`footprint`)."""
         return footprint(self.shape, level, i, j)
 
-    def node(self, level: int, ci, cj) -> np.ndarray:
+    def node(self, level: int, ci: npt.ArrayLike, cj: npt.ArrayLike) -> np.ndarray:
         """Value of the nodes of ``level`` over the unwrapped cells ``(ci, cj)`` (arrays)."""
         if not 0 <= level < self.level_count:
             raise ValueError(f"level must lie in [0, {self.level_count - 1}], got {level}")
