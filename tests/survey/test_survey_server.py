@@ -217,8 +217,11 @@ def test_a_stalled_or_short_body_is_cut_off(study) -> None:
                 if close_early:
                     raw.shutdown(socket.SHUT_WR)
                 reply = raw.makefile("rb").read()
-            assert reply.split(b" ")[1] == (b"400" if close_early else b"408")
+            # a stalled body is answered 408; a client that gives up mid-body gets no answer
+            assert reply.split(b" ")[:2] == [b"HTTP/1.0", b"408"] if not close_early \
+                else reply == b""
         assert server.store.count() == 0
+        assert _submit(server, cookie, json.loads(body))[0] == 201  # still serving
 
 
 def test_a_database_fault_is_a_500_and_the_server_carries_on(server, monkeypatch,

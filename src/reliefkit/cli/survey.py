@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -62,16 +63,24 @@ def add_parser(sub) -> None:
 
     serve = commands.add_parser(
         "serve",
-        help="serve a study's blind ranking page on this machine",
+        help="serve a study's blind ranking page, on this machine or a lab network",
         description="Serve the study's ranking page and store each submitted ranking in "
-        "STUDY/responses.sqlite as it arrives. Bound to 127.0.0.1 unless --host says otherwise "
-        "(the page has no login: bind another address only on a network you trust).",
-        epilog="example: reliefkit survey serve study --port 8000",
+        "STUDY/responses.sqlite as it arrives. Bound to 127.0.0.1 unless --host says otherwise; "
+        "on any other address every request must carry the study's access token, which the "
+        "printed link includes (give participants that link).",
+        epilog="examples: reliefkit survey serve study --port 8000; "
+        "reliefkit survey serve study --host 0.0.0.0 --port 8000 (a lab network)",
     )
     serve.add_argument("study", metavar="STUDY", type=Path)
-    serve.add_argument("--host", default="127.0.0.1", help="address to bind (default: 127.0.0.1)")
+    serve.add_argument("--host", default="127.0.0.1",
+                       help="address to bind (default: 127.0.0.1, this machine only; "
+                       "0.0.0.0: every network interface)")
     serve.add_argument("--port", type=int, default=0,
                        help="port (default: 0, a free one; the URL is printed)")
+    serve.add_argument("--token", default=None,
+                       help="the access token the link carries, 8-128 characters of "
+                       "A-Z a-z 0-9 _ - (default: none on 127.0.0.1; on another address one "
+                       "kept with the study's responses, the same at every restart)")
     serve.add_argument("--verbose", action="store_true", help="log every request on stderr")
     serve.set_defaults(func=run_serve)
 
@@ -134,13 +143,21 @@ def run_serve(args: argparse.Namespace) -> int:
 
     if not 0 <= args.port <= 65535:
         raise CLIError(f"--port must be in 0 … 65535, got {args.port}")
-    server = SurveyServer(args.study, host=args.host, port=args.port, verbose=args.verbose)
+    server = SurveyServer(args.study, host=args.host, port=args.port, token=args.token,
+                          verbose=args.verbose)
     print(f"serving {server.study.path} at {server.url} ({server.store.count()} responses "
           "stored so far); Ctrl-C stops", flush=True)
+    # a service manager's SIGTERM stops as gently as Ctrl-C: answers in flight are finished
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         server.serve_forever()
     except KeyboardInterrupt:
         print("stopped", file=sys.stderr)
     finally:
-        server.server_close()
+        server.stop()
+        signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt

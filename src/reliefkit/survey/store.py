@@ -2,7 +2,11 @@
 
 The database runs in WAL mode with ``synchronous=FULL``, so a response is on disk before the
 server answers 201, and readers (``reliefkit survey stats``) never block the server. One
-connection per call keeps the store safe to use from the server's request threads.
+connection per call keeps the store safe to use from the server's worker threads; writers of one
+store take turns on a lock, so they queue in order instead of polling SQLite's busy handler.
+
+A participant is recorded with their first answer (``add(..., register=True)``): the server
+hands out signed ids (:mod:`.guard`) with the key :meth:`ResponseStore.secret` keeps here.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import json
 import os
 import secrets
 import sqlite3
+import threading
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -19,7 +24,8 @@ from pathlib import Path
 
 __all__ = ["DuplicateResponse", "Response", "ResponseStore"]
 
-SCHEMA_VERSION = 1
+#: 2 added the secrets table; a version 1 database is upgraded in place
+SCHEMA_VERSION = 2
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS study (
@@ -36,6 +42,10 @@ CREATE TABLE IF NOT EXISTS responses (
     shown TEXT NOT NULL,
     created TEXT NOT NULL,
     PRIMARY KEY (participant, set_id)
+);
+CREATE TABLE IF NOT EXISTS secrets (
+    name TEXT PRIMARY KEY,
+    value BLOB NOT NULL
 );
 """
 
@@ -75,14 +85,15 @@ class ResponseStore:
 
     def __init__(self, path: str | os.PathLike[str], study_uid: str, *, create: bool = True):
         self.path = Path(path)
+        self._write_lock = threading.Lock()
         if not create and not self.path.is_file():
             raise ValueError(f"{self.path}: no responses stored yet")
         with self._connect() as db:
             db.execute("PRAGMA journal_mode=WAL")
             version = db.execute("PRAGMA user_version").fetchone()[0]
-            if version not in (0, SCHEMA_VERSION):
+            if version not in (0, 1, SCHEMA_VERSION):
                 raise ValueError(f"{self.path}: unsupported schema version {version}")
-            with self._transaction(db):
+            with self._write_lock, self._transaction(db):
                 for statement in _SCHEMA.split(";"):
                     if statement.strip():
                         db.execute(statement)
@@ -116,10 +127,23 @@ class ResponseStore:
             raise
         db.execute("COMMIT")
 
+    def secret(self, name: str) -> bytes:
+        """A 32-byte random secret kept in the database under ``name``, made on first use."""
+        with self._connect() as db:
+            row = db.execute("SELECT value FROM secrets WHERE name = ?", (name,)).fetchone()
+            if row is not None:
+                return bytes(row[0])
+            with self._write_lock, self._transaction(db):
+                # another process may have made it since the read above: keep the first one
+                db.execute("INSERT OR IGNORE INTO secrets (name, value) VALUES (?, ?)",
+                           (name, secrets.token_bytes(32)))
+                row = db.execute("SELECT value FROM secrets WHERE name = ?", (name,)).fetchone()
+        return bytes(row[0])
+
     def new_participant(self) -> str:
         """Issue and record a new participant id (URL-safe, unguessable)."""
         participant = secrets.token_urlsafe(18)
-        with self._connect() as db, self._transaction(db):
+        with self._connect() as db, self._write_lock, self._transaction(db):
             db.execute("INSERT INTO participants (id, created) VALUES (?, ?)",
                        (participant, _now()))
         return participant
@@ -137,29 +161,55 @@ class ResponseStore:
         return {row[0] for row in rows}
 
     def add(self, participant: str, set_id: str, ranks: Mapping[str, float],
-            shown: Sequence[str]) -> None:
+            shown: Sequence[str], *, register: bool = False) -> int:
         """Store one answer, durably, or raise and store nothing.
+
+        Parameters
+        ----------
+        participant : str
+            The participant's id.
+        set_id : str
+            The set answered.
+        ranks : mapping
+            Item → rank (1 = best).
+        shown : sequence of str
+            The items in the order the participant saw them.
+        register : bool
+            Record ``participant`` with this answer when it is not recorded yet (the server's
+            ids are signed, so it has checked them); ``False``: an unrecorded id is an error.
+
+        Returns
+        -------
+        int
+            How many sets this participant has answered, this one included.
 
         Raises
         ------
         DuplicateResponse
             The participant already answered ``set_id``.
         ValueError
-            ``participant`` was never issued.
+            ``participant`` was never issued (without ``register``).
         """
+        created = _now()
         record = (participant, set_id, json.dumps(dict(ranks), sort_keys=True),
-                  json.dumps(list(shown)), _now())
+                  json.dumps(list(shown)), created)
         with self._connect() as db:
             try:
-                with self._transaction(db):
-                    if db.execute("SELECT 1 FROM participants WHERE id = ?",
-                                  (participant,)).fetchone() is None:
+                with self._write_lock, self._transaction(db):
+                    if register:
+                        db.execute("INSERT OR IGNORE INTO participants (id, created) "
+                                   "VALUES (?, ?)", (participant, created))
+                    elif db.execute("SELECT 1 FROM participants WHERE id = ?",
+                                    (participant,)).fetchone() is None:
                         raise ValueError("unknown participant")
                     db.execute("INSERT INTO responses (participant, set_id, ranks, shown, created)"
                                " VALUES (?, ?, ?, ?, ?)", record)
+                    answered = db.execute("SELECT COUNT(*) FROM responses WHERE participant = ?",
+                                          (participant,)).fetchone()[0]
             except sqlite3.IntegrityError:
                 raise DuplicateResponse(
                     f"set {set_id!r} was already answered by this participant") from None
+        return int(answered)
 
     def responses(self) -> list[Response]:
         """Every stored answer, oldest first."""
@@ -170,5 +220,12 @@ class ResponseStore:
                 for p, s, r, v, c in rows]
 
     def count(self) -> int:
+        """The number of stored answers."""
         with self._connect() as db:
             return int(db.execute("SELECT COUNT(*) FROM responses").fetchone()[0])
+
+    def participant_count(self) -> int:
+        """The number of recorded participants (each has answered at least once, unless made
+        with :meth:`new_participant`)."""
+        with self._connect() as db:
+            return int(db.execute("SELECT COUNT(*) FROM participants").fetchone()[0])
