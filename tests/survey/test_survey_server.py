@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import http.client
 import json
-import urllib.error
-import urllib.request
 
 import pytest
+from survey_fixtures import join as _join
+from survey_fixtures import ranks_of as _ranks
+from survey_fixtures import request as _request
+from survey_fixtures import submit as _submit
 
 from reliefkit.survey.server import MAX_BODY, SurveyServer
 from reliefkit.survey.store import ResponseStore
@@ -17,35 +19,6 @@ from reliefkit.survey.store import ResponseStore
 def server(study):
     with SurveyServer(study.path).start() as running:
         yield running
-
-
-def _request(server, method: str, path: str, body: bytes | None = None,
-             headers: dict | None = None) -> tuple[int, dict, bytes]:
-    request = urllib.request.Request(server.url.rstrip("/") + path, data=body, method=method,
-                                     headers=headers or {})
-    try:
-        with urllib.request.urlopen(request, timeout=10) as response:
-            return response.status, dict(response.headers), response.read()
-    except urllib.error.HTTPError as error:
-        with error:
-            return error.code, dict(error.headers), error.read()
-
-
-def _join(server) -> tuple[str, dict]:
-    status, headers, body = _request(server, "GET", "/api/study")
-    assert status == 200
-    return headers["Set-Cookie"].split(";")[0], json.loads(body)
-
-
-def _submit(server, cookie: str, payload, **headers) -> tuple[int, dict]:
-    body = payload if isinstance(payload, bytes) else json.dumps(payload).encode()
-    status, _, raw = _request(server, "POST", "/api/responses", body, {
-        "Content-Type": "application/json", "Cookie": cookie, **headers})
-    return status, json.loads(raw)
-
-
-def _ranks(study_set: dict) -> dict[str, int]:
-    return {image["id"]: i + 1 for i, image in enumerate(study_set["images"])}
 
 
 def test_state_is_blind_stable_and_resumable(server, study) -> None:
@@ -234,7 +207,7 @@ def test_a_database_fault_is_a_500_and_the_server_carries_on(server, monkeypatch
     def broken(*args, **kwargs):
         raise sqlite3.OperationalError("disk I/O error")
 
-    monkeypatch.setattr(server.store, "add", broken)
+    monkeypatch.setattr(server.store, "add_many", broken)
     status, reply = _submit(server, cookie, {"set": first["id"], "ranks": _ranks(first)})
     assert status == 500 and "internal error" in reply["error"]
     assert "disk I/O error" in capsys.readouterr().err

@@ -45,12 +45,14 @@ def add_parser(sub) -> None:
         description="Render one set per material and view, each showing the same scene once "
         "per method, and write a new study directory (study.json + images), all at once.",
         epilog="example: reliefkit survey create --methods iterative parallax pom "
-        "--materials bricks --views 60/0 75/45 -o study",
+        "--materials bricks my_height.png --views 60/0 75/45 -o study",
     )
     create.add_argument("--methods", nargs="+", required=True, metavar="METHOD",
                         help="the methods to compare (at least 2; comma- or space-separated)")
     create.add_argument("--materials", nargs="+", required=True, metavar="MATERIAL",
-                        help="built-in materials, one set per material and view")
+                        help="built-in materials (reliefkit materials) or your own height maps "
+                        "(image or .npy files, or folders of maps), one set per material and "
+                        "view")
     create.add_argument("--views", nargs="+", default=["60/0"], metavar="THETA/PHI",
                         help="view directions, polar/azimuth angles in degrees "
                         "(default: 60/0)")

@@ -8,6 +8,7 @@ traditional parallax mapping); the raters rank the images of each set by realism
 from __future__ import annotations
 
 import os
+import zlib
 from collections.abc import Sequence
 from datetime import UTC, datetime
 
@@ -44,6 +45,30 @@ def parse_view(text: str) -> tuple[float, float]:
     return theta, phi
 
 
+#: what a broken height-map file raises in the image readers
+_READ_ERRORS = (ValueError, OSError, SyntaxError, EOFError, zlib.error)
+
+
+def _material(name: str, texture_size: int):
+    """A built-in material by name, else the height map (file or folder) at that path."""
+    from .. import materials
+
+    if name in materials.names():
+        return materials.builtin(name, size=texture_size)
+    if not os.path.exists(name):
+        raise ValueError(f"unknown material {name!r}: neither a built-in ("
+                         + ", ".join(materials.names()) + ") nor a height-map file or folder")
+    try:
+        material = materials.load_material(name)
+    except _READ_ERRORS as error:
+        raise ValueError(f"cannot load material {name!r}: {error or type(error).__name__}") \
+            from None
+    if min(material.height.shape) < 2:
+        raise ValueError(f"material {name!r} is {material.height.shape[1]}x"
+                         f"{material.height.shape[0]} texels: a height map needs at least 2x2")
+    return material
+
+
 def _distinct(values: Sequence[str], what: str, minimum: int) -> list[str]:
     out = list(dict.fromkeys(values))
     if len(out) != len(values):
@@ -74,7 +99,9 @@ def create_study(
     methods : sequence of str
         At least two registered methods (``reliefkit methods``); each set shows one image each.
     materials : sequence of str
-        Built-in materials (``reliefkit.materials.names()``), each at its default relief scale.
+        Built-in materials (``reliefkit.materials.names()``) or the paths of height maps (an
+        image or ``.npy`` file, or a folder of maps, read by
+        :func:`reliefkit.materials.load_material`), each at its default relief scale.
     views : sequence of (θ, φ)
         Eye directions in degrees (polar angle from the normal, azimuth); one set per material
         and view.
@@ -97,15 +124,14 @@ def create_study(
     Raises
     ------
     ValueError
-        An unknown method or material, fewer than two methods, a bad view or size, an existing
-        ``path``.
+        An unknown method or material, a height map that cannot be read, fewer than two
+        methods, a bad view or size, an existing ``path``.
 
     References
     ----------
     The paper (PAPER.md, "How the paper evaluated it"): the same relief rendered by each method,
     ranked for realism by 40 people; agreement measured with Kendall's W.
     """
-    from .. import materials as material_library
     from .. import methods as registry
     from ..render import render
     from ..render.output import encode_png, quantize
@@ -124,13 +150,9 @@ def create_study(
         raise ValueError(f"size must be a whole number in {MIN_SIZE} … {MAX_SIZE}, got {size!r}")
     for name in methods:
         registry.get(name)  # a ValueError naming the valid methods
-    known = material_library.names()
-    for name in materials:
-        if name not in known:
-            raise ValueError(f"unknown material {name!r}; the built-in materials are: "
-                             + ", ".join(known))
     if os.path.exists(path):
         raise ValueError(f"{path} already exists; choose a new study directory")
+    loaded = {name: _material(name, texture_size) for name in materials}
 
     console = Console(stderr=True)
     bar = Progress(TextColumn("{task.description}"), BarColumn(),
@@ -140,8 +162,7 @@ def create_study(
     sets = []
     with bar:
         task = bar.add_task("rendering the study", total=len(materials) * len(views) * len(methods))
-        for material_name in materials:
-            material = material_library.builtin(material_name, size=texture_size)
+        for material_name, material in loaded.items():
             for theta, phi in views:
                 scene = make_scene(theta, phi, width=int(size), height=int(size))
                 images = {}

@@ -40,7 +40,7 @@ import re
 import socket
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from http import HTTPStatus
 from importlib import resources
 from pathlib import Path
@@ -57,7 +57,7 @@ from .guard import (
     token_from_secret,
     token_matches,
 )
-from .store import DuplicateResponse, ResponseStore
+from .store import Answer, DuplicateResponse, ResponseStore
 from .study import Study, load_study
 
 __all__ = ["BACKLOG", "MAX_BODY", "SurveyServer"]
@@ -115,6 +115,44 @@ async def _security_headers(request: web.Request, response: web.StreamResponse) 
     for name, value in _SECURITY_HEADERS.items():
         response.headers.setdefault(name, value)
     response.headers.setdefault("Cache-Control", "no-store")
+
+
+class _GroupCommit:
+    """Answers that arrive while a batch is being written go into the next batch together.
+
+    A burst of rankings (a class submitting at once) then costs a few transactions, each one
+    disk sync, instead of one each; every answer is still on disk before its 201.
+    """
+
+    def __init__(self, write: Callable[[list[Answer]], Awaitable[list[int | ValueError]]]):
+        self._write = write
+        self._pending: list[tuple[Answer, asyncio.Future]] = []
+        self._flushing: asyncio.Task | None = None
+
+    async def add(self, answer: Answer) -> int:
+        future = asyncio.get_running_loop().create_future()
+        self._pending.append((answer, future))
+        if self._flushing is None:
+            self._flushing = asyncio.ensure_future(self._flush())
+        return await future
+
+    async def _flush(self) -> None:
+        try:
+            while self._pending:
+                batch, self._pending = self._pending, []
+                try:
+                    outcomes = await self._write([answer for answer, _ in batch])
+                except Exception as error:  # the transaction failed: none of them is stored
+                    outcomes = [error] * len(batch)
+                for (_, future), outcome in zip(batch, outcomes, strict=True):
+                    if future.done():  # its request was cancelled
+                        continue
+                    if isinstance(outcome, Exception):
+                        future.set_exception(outcome)
+                    else:
+                        future.set_result(outcome)
+        finally:
+            self._flushing = None
 
 
 class SurveyServer:
@@ -190,6 +228,7 @@ class SurveyServer:
         self._stopped = threading.Event()
         self._pool = concurrent.futures.ThreadPoolExecutor(
             max_workers=8, thread_name_prefix="reliefkit-survey-db")
+        self._answers = _GroupCommit(self._write_answers)
 
     # -- addresses -----------------------------------------------------------------------------
     @property
@@ -274,9 +313,12 @@ class SurveyServer:
     async def _image(self, request: web.Request) -> web.Response:
         if request.path not in self._images:
             raise _HTTPError(HTTPStatus.NOT_FOUND, "not found")
-        body = await self._blocking(self.image_bytes, request.path)
+        body = self.image_bytes(request.path)
         return web.Response(body=body, headers={"Content-Type": "image/png",
                                                 "Cache-Control": "private, max-age=3600"})
+
+    async def _write_answers(self, answers: list[Answer]) -> list[int | ValueError]:
+        return await self._blocking(self.store.add_many, answers, register=True)
 
     async def _participant(self, request: web.Request) -> str | None:
         cookie = request.cookies.get(self.cookie_name)
@@ -333,8 +375,7 @@ class SurveyServer:
             raise _HTTPError(HTTPStatus.BAD_REQUEST, str(error)) from None
         set_id, ranks, shown = self._validate(submission, participant)
         try:
-            answered = await self._blocking(self.store.add, participant, set_id, ranks, shown,
-                                            register=True)
+            answered = await self._answers.add(Answer(participant, set_id, ranks, shown))
         except DuplicateResponse as error:
             raise _HTTPError(HTTPStatus.CONFLICT, str(error)) from None
         return web.json_response({
@@ -458,6 +499,7 @@ class SurveyServer:
             self._thread.join()
             self._thread = None
         self._pool.shutdown(wait=True)
+        self.store.close()
         self._socket.close()
 
     def __enter__(self) -> SurveyServer:

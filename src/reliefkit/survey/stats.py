@@ -32,6 +32,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy import stats as _scipy_stats
 
+from .study import STUDY_FILE
+
 __all__ = ["Concordance", "check_ranking", "kendall_w", "read_rankings_csv", "summary",
            "to_table"]
 
@@ -222,9 +224,32 @@ def read_rankings_csv(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], np
     ------
     ValueError
         Naming the line of a row with a missing, extra or non-numeric cell, or that is not a
-        ranking; an empty file; duplicate or empty item names.
+        ranking; an empty file; duplicate or empty item names; a file that is not CSV text
+        (binary, not UTF-8, a header of fewer than two items).
     """
     source = Path(path)
+    with source.open("rb") as raw:
+        if b"\x00" in raw.read(64 * 1024):  # text never holds NUL bytes; images, databases do
+            raise ValueError(_not_csv(source, "it holds binary data"))
+    try:
+        return _read_rankings(source)
+    except UnicodeDecodeError:
+        raise ValueError(_not_csv(source, "it is not UTF-8 text")) from None
+    except csv.Error as error:
+        raise ValueError(_not_csv(source, str(error))) from None
+
+
+def _not_csv(source: Path, reason: str) -> str:
+    message = f"{source} is not a CSV or study file: {reason}"
+    # a file of a study (its database, one of its images): name the study instead
+    study = next((folder for folder in source.resolve().parents[:2]
+                  if (folder / STUDY_FILE).is_file()), None)
+    if study is not None:
+        message += f" (for the study's answers, give its directory {study})"
+    return message
+
+
+def _read_rankings(source: Path) -> tuple[tuple[str, ...], np.ndarray]:
     with source.open(newline="", encoding="utf-8-sig") as handle:
         reader = csv.reader(handle)
         header: list[str] | None = None
@@ -244,8 +269,8 @@ def read_rankings_csv(path: str | os.PathLike[str]) -> tuple[tuple[str, ...], np
                 if len(set(header)) != len(header):
                     raise ValueError(f"{source}: line {line}: item names in the header repeat")
                 if len(header) < 2:
-                    raise ValueError(f"{source}: line {line}: the header names {len(header)} "
-                                     "item(s); Kendall's W needs at least 2")
+                    raise ValueError(_not_csv(source, f"line {line} names {len(header)} "
+                                              "item(s), and Kendall's W needs at least 2"))
                 continue
             values = cells[1:] if labelled else cells
             label = f"{source}: line {line}"

@@ -1,9 +1,11 @@
 """Survey responses in SQLite: written as they arrive, durable across server restarts.
 
 The database runs in WAL mode with ``synchronous=FULL``, so a response is on disk before the
-server answers 201, and readers (``reliefkit survey stats``) never block the server. One
-connection per call keeps the store safe to use from the server's worker threads; writers of one
-store take turns on a lock, so they queue in order instead of polling SQLite's busy handler.
+server answers 201, and readers (``reliefkit survey stats``) never block the server. Each
+thread that uses a store has its own connection, kept open until :meth:`ResponseStore.close`
+(closing the last connection of a WAL database checkpoints it: once per answer would make every
+write several times dearer); writers of one store take turns on a lock, so they queue in order
+instead of polling SQLite's busy handler.
 
 A participant is recorded with their first answer (``add(..., register=True)``): the server
 hands out signed ids (:mod:`.guard`) with the key :meth:`ResponseStore.secret` keeps here.
@@ -22,7 +24,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-__all__ = ["DuplicateResponse", "Response", "ResponseStore"]
+__all__ = ["Answer", "DuplicateResponse", "Response", "ResponseStore"]
 
 #: 2 added the secrets table; a version 1 database is upgraded in place
 SCHEMA_VERSION = 2
@@ -52,6 +54,17 @@ CREATE TABLE IF NOT EXISTS secrets (
 
 class DuplicateResponse(ValueError):
     """The participant has already answered this set."""
+
+
+@dataclass(frozen=True)
+class Answer:
+    """One answer to store: a participant's ranks (item → rank) for one set, and the items in
+    the order they were shown."""
+
+    participant: str
+    set_id: str
+    ranks: Mapping[str, float]
+    shown: Sequence[str]
 
 
 @dataclass(frozen=True)
@@ -86,6 +99,9 @@ class ResponseStore:
     def __init__(self, path: str | os.PathLike[str], study_uid: str, *, create: bool = True):
         self.path = Path(path)
         self._write_lock = threading.Lock()
+        self._local = threading.local()
+        self._connections: list[sqlite3.Connection] = []
+        self._connections_lock = threading.Lock()
         if not create and not self.path.is_file():
             raise ValueError(f"{self.path}: no responses stored yet")
         with self._connect() as db:
@@ -107,13 +123,25 @@ class ResponseStore:
 
     @contextlib.contextmanager
     def _connect(self) -> Iterator[sqlite3.Connection]:
-        # autocommit mode: transactions are opened explicitly with BEGIN IMMEDIATE
-        db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-        try:
+        db = getattr(self._local, "db", None)
+        if db is None:
+            # autocommit mode: transactions are opened explicitly with BEGIN IMMEDIATE; used by
+            # its own thread only, closed by close() from whichever thread ends the store
+            db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None,
+                                 check_same_thread=False)
             db.execute("PRAGMA synchronous=FULL")
             db.execute("PRAGMA foreign_keys=ON")
-            yield db
-        finally:
+            self._local.db = db
+            with self._connections_lock:
+                self._connections.append(db)
+        yield db
+
+    def close(self) -> None:
+        """Close every thread's connection (the store reopens one on its next use)."""
+        with self._connections_lock:
+            connections, self._connections = self._connections, []
+            self._local = threading.local()
+        for db in connections:
             db.close()
 
     @staticmethod
@@ -190,26 +218,49 @@ class ResponseStore:
         ValueError
             ``participant`` was never issued (without ``register``).
         """
+        [outcome] = self.add_many([Answer(participant, set_id, ranks, shown)], register=register)
+        if isinstance(outcome, Exception):
+            raise outcome
+        return outcome
+
+    def add_many(self, answers: Sequence[Answer], *,
+                 register: bool = False) -> list[int | ValueError]:
+        """Store several answers in one transaction: one disk sync for all of them.
+
+        Each answer is taken or refused on its own, as :meth:`add` would; the whole batch is
+        lost only when the transaction fails (then this raises and nothing is stored).
+
+        Returns
+        -------
+        list
+            Per answer: how many sets its participant has answered, or the
+            :class:`DuplicateResponse` or ``ValueError`` (unknown participant) that refused it.
+        """
         created = _now()
-        record = (participant, set_id, json.dumps(dict(ranks), sort_keys=True),
-                  json.dumps(list(shown)), created)
-        with self._connect() as db:
-            try:
-                with self._write_lock, self._transaction(db):
-                    if register:
-                        db.execute("INSERT OR IGNORE INTO participants (id, created) "
-                                   "VALUES (?, ?)", (participant, created))
-                    elif db.execute("SELECT 1 FROM participants WHERE id = ?",
-                                    (participant,)).fetchone() is None:
-                        raise ValueError("unknown participant")
-                    db.execute("INSERT INTO responses (participant, set_id, ranks, shown, created)"
-                               " VALUES (?, ?, ?, ?, ?)", record)
-                    answered = db.execute("SELECT COUNT(*) FROM responses WHERE participant = ?",
-                                          (participant,)).fetchone()[0]
-            except sqlite3.IntegrityError:
-                raise DuplicateResponse(
-                    f"set {set_id!r} was already answered by this participant") from None
-        return int(answered)
+        outcomes: list[int | ValueError] = []
+        with self._connect() as db, self._write_lock, self._transaction(db):
+            for answer in answers:
+                if register:
+                    db.execute("INSERT OR IGNORE INTO participants (id, created) VALUES (?, ?)",
+                               (answer.participant, created))
+                elif db.execute("SELECT 1 FROM participants WHERE id = ?",
+                                (answer.participant,)).fetchone() is None:
+                    outcomes.append(ValueError("unknown participant"))
+                    continue
+                inserted = db.execute(
+                    "INSERT OR IGNORE INTO responses (participant, set_id, ranks, shown, created)"
+                    " VALUES (?, ?, ?, ?, ?)",
+                    (answer.participant, answer.set_id,
+                     json.dumps(dict(answer.ranks), sort_keys=True),
+                     json.dumps(list(answer.shown)), created)).rowcount
+                if not inserted:
+                    outcomes.append(DuplicateResponse(
+                        f"set {answer.set_id!r} was already answered by this participant"))
+                    continue
+                outcomes.append(int(db.execute(
+                    "SELECT COUNT(*) FROM responses WHERE participant = ?",
+                    (answer.participant,)).fetchone()[0]))
+        return outcomes
 
     def responses(self) -> list[Response]:
         """Every stored answer, oldest first."""
