@@ -152,3 +152,26 @@ def test_a_first_schema_database_is_upgraded_and_its_participants_resume(study) 
         assert db.execute("PRAGMA user_version").fetchone()[0] == 2
     db.close()
     assert ResponseStore(study.responses_path, study.uid).count() == 2
+
+
+def test_connections_are_kept_alive_and_oversized_headers_refused(server, study) -> None:
+    import http.client
+
+    host, port = server.server_address
+    connection = http.client.HTTPConnection(host, port, timeout=10)
+    try:
+        sockets = set()
+        image = f"/img/{study.sets[0].images[0].id}.png"
+        for path in ("/", "/app.js", "/api/study", image, "/missing"):
+            connection.request("GET", path)
+            response = connection.getresponse()
+            response.read()
+            assert response.status == (404 if path == "/missing" else 200)
+            assert response.version == 11 and response.getheader("Connection") != "close"
+            sockets.add(id(connection.sock))
+        assert len(sockets) == 1  # one connection served them all
+    finally:
+        connection.close()
+    status, _, body = request(server, "GET", "/api/study", headers={"X-Pad": "x" * 20_000})
+    assert status in (400, 431) and server.store.count() == 0
+    assert request(server, "GET", "/api/study")[0] == 200

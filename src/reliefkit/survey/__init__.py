@@ -5,7 +5,9 @@
 - :mod:`.study` — the study directory (``study.json`` + images), written atomically;
 - :mod:`.create` — renders a study's image sets (methods × materials × views);
 - :mod:`.store` — responses in SQLite, durable as they arrive;
-- :mod:`.server` — the local web page and its JSON API;
+- :mod:`.app` — the web page's routes and its JSON API; :mod:`.guard` — what a request must
+  show (bounded JSON, its origin, a signed participant id, the access token);
+- :mod:`.server` — serves them (aiohttp), on this machine or a lab network;
 - :mod:`.results` — W over a study's stored responses.
 """
 
