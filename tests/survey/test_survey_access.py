@@ -154,7 +154,8 @@ def test_a_first_schema_database_is_upgraded_and_its_participants_resume(study) 
     assert ResponseStore(study.responses_path, study.uid).count() == 2
 
 
-def test_connections_are_kept_alive_and_oversized_headers_refused(server, study) -> None:
+def test_connections_are_kept_alive_and_oversized_headers_refused(server, study,
+                                                                 capsys) -> None:
     import http.client
 
     host, port = server.server_address
@@ -172,6 +173,9 @@ def test_connections_are_kept_alive_and_oversized_headers_refused(server, study)
         assert len(sockets) == 1  # one connection served them all
     finally:
         connection.close()
-    status, _, body = request(server, "GET", "/api/study", headers={"X-Pad": "x" * 20_000})
-    assert status in (400, 431) and server.store.count() == 0
+    assert request(server, "GET", "/api/study", headers={"X-Pad": "x" * 20_000})[0] == 400
+    many = {f"X-Header-{k}": "x" for k in range(200)}
+    assert request(server, "GET", "/api/study", headers=many)[0] == 400
     assert request(server, "GET", "/api/study")[0] == 200
+    # a malformed request is the client's fault: no traceback in the server's terminal
+    assert "Traceback" not in capsys.readouterr().err

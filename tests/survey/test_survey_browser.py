@@ -122,3 +122,25 @@ def test_rank_submit_restart_and_count(browser, study) -> None:
     reported = json.loads(out.getvalue())
     assert reported["responses"] == 2
     assert reported["overall"]["w"] == pytest.approx(results.overall.w)
+
+
+def test_a_lab_network_link_with_its_token(browser, tmp_path) -> None:
+    from survey_fixtures import make_study
+
+    study = make_study(tmp_path / "lab")
+    with SurveyServer(study.path, host="0.0.0.0").start() as server:
+        port, token = server.server_address[1], server.access_token
+        browser.get(f"http://127.0.0.1:{port}/")  # the bare address is refused
+        assert "access token" in browser.find_element(By.TAG_NAME, "body").text
+        browser.get(f"http://127.0.0.1:{port}/?token={token}")
+        # the script, the style sheet, the images and the API come in on the cookie
+        _wait(browser, lambda: browser.find_element(By.ID, "progress").text == "Set 1 of 2")
+        _wait(browser, lambda: [
+            card.find_element(By.TAG_NAME, "img").get_property("naturalWidth")
+            for card in browser.find_elements(By.CSS_SELECTOR, "#pool .card")] == [24, 24, 24])
+        order = _rank_all_by_clicking(browser)
+        browser.find_element(By.ID, "submit").click()
+        _wait(browser, lambda: browser.find_element(By.ID, "progress").text == "Set 2 of 2")
+        [response] = server.store.responses()
+        item_of = {image.id: image.item for s in study.sets for image in s.images}
+        assert response.ranks == {item_of[i]: float(k) for k, i in enumerate(order, start=1)}

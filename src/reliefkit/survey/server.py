@@ -37,6 +37,28 @@ KEEPALIVE = 30.0
 _TOKEN = re.compile(r"^[A-Za-z0-9_-]{8,128}$")
 
 
+class _OneLine(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        text = f"reliefkit survey: {record.getMessage()}"
+        if record.exc_info and record.exc_info[1] is not None:
+            error = record.exc_info[1]
+            detail = str(getattr(error, "message", "") or error).strip().splitlines()
+            text += f": {type(error).__name__}: {detail[0][:120] if detail else ''}"
+        return text
+
+
+def _log_protocol_errors(*, verbose: bool) -> None:
+    # aiohttp answers a malformed request 400 and logs it with a traceback: that is the
+    # client's fault, shown only with --verbose and in one line
+    logger = logging.getLogger("aiohttp.server")
+    logger.propagate = False
+    logger.setLevel(logging.INFO if verbose else logging.CRITICAL)
+    if not any(isinstance(h.formatter, _OneLine) for h in logger.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(_OneLine())
+        logger.addHandler(handler)
+
+
 class SurveyServer:
     """Serve one study's ranking page on ``host:port`` (port 0: a free one).
 
@@ -134,6 +156,7 @@ class SurveyServer:
         loop = self._loop
         assert loop is not None
         asyncio.set_event_loop(loop)
+        _log_protocol_errors(verbose=self.verbose)
         access_log = None
         if self.verbose:
             access_log = logging.getLogger("reliefkit.survey.access")
