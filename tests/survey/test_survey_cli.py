@@ -92,12 +92,19 @@ def test_stats_of_a_study_file_points_at_its_directory(tmp_path, capsys) -> None
         assert "not a CSV or study file" in err and f"give its directory {study.path}" in err
 
 
-def test_serve_refuses_a_bad_token(tmp_path, capsys) -> None:
+def test_serve_refuses_a_bad_token_and_a_port_in_use(tmp_path, capsys) -> None:
     from survey_fixtures import make_study
+
+    from reliefkit.survey.server import SurveyServer
 
     study = make_study(tmp_path / "s")
     code, out, err = _run(capsys, "serve", str(study.path), "--token", "no spaces!")
     assert code == 2 and out == "" and err.startswith("reliefkit: error: an access token")
+    with SurveyServer(study.path) as taken:
+        port = taken.server_address[1]
+        code, out, err = _run(capsys, "serve", str(study.path), "--port", str(port))
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert f"cannot serve on 127.0.0.1:{port}: Address already in use" in err
 
 
 def test_create_with_a_height_map_of_ones_own(tmp_path, capsys) -> None:

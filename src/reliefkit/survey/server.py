@@ -104,17 +104,26 @@ class SurveyServer:
         if token is None and not self.loopback:
             token = token_from_secret(self.store.secret("access"))
         family = socket.AF_INET6 if ":" in host else socket.AF_INET
-        # SO_REUSEADDR (set by create_server): a restart rebinds while old sockets linger
-        self._socket = socket.create_server((host, port), family=family, backlog=backlog)
+        try:
+            # SO_REUSEADDR (set by create_server): a restart rebinds while old sockets linger
+            self._socket = socket.create_server((host, port), family=family, backlog=backlog)
+        except OSError as error:
+            raise OSError(error.errno, f"cannot serve on {host}:{port}: "
+                          f"{error.strerror or error}") from None
         self._backlog = backlog
         self.server_address: tuple[str, int] = self._socket.getsockname()[:2]
         bound_port = self.server_address[1]
         names = ["127.0.0.1", "localhost", "[::1]"]
-        #: the request handlers; Host headers beyond loopback are not checked: the token is
-        self.app = SurveyApp(
-            self.study, self.store, port=bound_port, access_token=token,
-            allowed_hosts={f"{name}:{bound_port}" for name in names} if self.loopback else None,
-            request_timeout=self.request_timeout)
+        try:
+            #: the request handlers; beyond loopback any Host is answered: the token guards
+            self.app = SurveyApp(
+                self.study, self.store, port=bound_port, access_token=token,
+                allowed_hosts=({f"{name}:{bound_port}" for name in names} if self.loopback
+                               else None),
+                request_timeout=self.request_timeout)
+        except BaseException:
+            self._socket.close()
+            raise
         self._loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
         self._stopped = threading.Event()
