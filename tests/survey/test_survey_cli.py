@@ -104,7 +104,7 @@ def test_serve_refuses_a_bad_token_and_a_port_in_use(tmp_path, capsys) -> None:
         port = taken.server_address[1]
         code, out, err = _run(capsys, "serve", str(study.path), "--port", str(port))
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
-    assert f"cannot serve on 127.0.0.1:{port}: Address already in use" in err
+    assert err.startswith(f"reliefkit: error: cannot serve on 127.0.0.1:{port}: Address already")
 
 
 def test_create_with_a_height_map_of_ones_own(tmp_path, capsys) -> None:

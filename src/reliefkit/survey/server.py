@@ -108,8 +108,7 @@ class SurveyServer:
             # SO_REUSEADDR (set by create_server): a restart rebinds while old sockets linger
             self._socket = socket.create_server((host, port), family=family, backlog=backlog)
         except OSError as error:
-            raise OSError(error.errno, f"cannot serve on {host}:{port}: "
-                          f"{error.strerror or error}") from None
+            raise OSError(f"cannot serve on {host}:{port}: {error.strerror or error}") from None
         self._backlog = backlog
         self.server_address: tuple[str, int] = self._socket.getsockname()[:2]
         bound_port = self.server_address[1]
