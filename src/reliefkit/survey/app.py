@@ -254,7 +254,8 @@ class SurveyApp:
     async def _image(self, request: web.Request) -> web.Response:
         if request.path not in self._images:
             raise _HTTPError(HTTPStatus.NOT_FOUND, "not found")
-        body = self.image_bytes(request.path)
+        # off the event loop: a study on a network disk must not stall the other requests
+        body = await self._blocking(self.image_bytes, request.path)
         return web.Response(body=body, headers={"Content-Type": "image/png",
                                                 "Cache-Control": "private, max-age=3600"})
 
