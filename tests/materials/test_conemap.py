@@ -1,14 +1,16 @@
-"""Relaxed cone maps: the fast builder against brute force, the one-crossing property, caching."""
+"""Cone maps: the hierarchical builder against brute force, what a step may pass, caching."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import ndimage
 
 import reliefkit as rk
 from reliefkit.materials import conemap
-from reliefkit.materials.sampling import bilinear_rg
+from reliefkit.materials.maps import quantize
 
 
 def smooth_field(shape, sigma, seed, addressing="wrap"):
@@ -20,135 +22,156 @@ def smooth_field(shape, sigma, seed, addressing="wrap"):
 @pytest.fixture(scope="module")
 def fields():
     return {
-        "smooth": smooth_field((64, 64), 3.0, 0),
-        "rough": smooth_field((64, 64), 1.0, 1),
-        "clamped": smooth_field((48, 64), 2.0, 2, "clamp"),
+        "smooth": smooth_field((48, 48), 3.0, 0),
+        "rough": smooth_field((48, 48), 1.0, 1),
+        "clamped": smooth_field((40, 48), 2.0, 2, "clamp"),
     }
 
 
 @pytest.fixture(scope="module")
 def maps(fields):
-    return {name: (conemap.relaxed_cone_map(field), conemap.relaxed_cone_map_brute(field))
-            for name, field in fields.items()}
+    return {(name, kind): (conemap.build_cone_map(field, kind), conemap.cone_map_brute(field, kind))
+            for name, field in fields.items() for kind in ("conservative", "relaxed")}
 
 
+@pytest.mark.parametrize("kind", ["conservative", "relaxed"])
 @pytest.mark.parametrize("name", ["smooth", "rough", "clamped"])
-def test_fast_builder_is_never_wider_than_brute_force(maps, name):
-    fast, brute = maps[name]
+def test_builder_is_never_wider_than_brute_force(maps, name, kind):
+    fast, brute = maps[name, kind]
     assert fast.shape == brute.shape and fast.dtype == np.float32
-    assert np.all(fast <= brute + 1e-6)
-    # both apply the same rule to the same pairs: the maps agree, not merely bound each other
-    assert np.max(np.abs(fast - brute)) <= 1e-6
-    assert np.all(fast > 0) and np.all(fast <= conemap.MAX_RATIO)
+    assert np.all(fast <= brute * (1 + 1e-6) + 1e-9)
+    # and not much narrower: a ring's texels are taken at its inner radius, at most half their
+    # distance (measured medians of fast/brute: 0.56 on the smooth field's relaxed cones, 0.69 on
+    # its conservative ones, 0.78-1.0 on the others)
+    ratio = fast / brute
+    assert np.median(ratio[np.isfinite(ratio)]) > 0.5
 
 
-def conservative_cones(field):
-    """Cones that contain no relief at all (Dummer's cone step mapping), by brute force."""
-    rows, cols = field.shape
-    h = field.heights.astype(np.float64)
-    i, j = np.mgrid[0:rows, 0:cols]
-    out = np.full(field.shape, conemap.MAX_RATIO)
-    reach = conemap.MAX_RATIO
-    for di in range(-rows // 2, rows // 2 + 1):
-        for dj in range(-cols // 2, cols // 2 + 1):
-            dist = np.hypot(di / rows, dj / cols)
-            if dist == 0 or dist > reach:
-                continue
-            rise = np.roll(h, (-di, -dj), axis=(0, 1)) - h
-            with np.errstate(divide="ignore"):
-                ratio = np.where(rise > 0, dist / rise, np.inf)
-            out = np.minimum(out, ratio)
-    del i, j
-    return ndimage.minimum_filter(out, size=3, mode="wrap")
-
-
-def test_relaxed_cones_are_wider_than_conservative(fields, maps):
-    field = fields["smooth"]
-    relaxed, _ = maps["smooth"]
-    conservative = conservative_cones(field)
-    assert np.all(relaxed >= conservative - 1e-6)
-    assert relaxed.mean() > 1.1 * conservative.mean()  # measured: 1.22× on this field
-
-
-def test_single_spike_closed_form():
+def test_conservative_closed_form():
+    # a lone peak: every other texel's cone is its distance to the peak over the peak's rise
     size = 16
     heights = np.zeros((size, size))
-    heights[8, 8] = 1.0
+    heights[5, 9] = 1.0
     field = rk.HeightField(heights)
-    cones = conemap.relaxed_cone_map(field)
-    # every texel of the ground sees the spike as a ridge: raw cone = distance / 1
+    cones = conemap.build_cone_map(field)
     i, j = np.mgrid[0:size, 0:size]
-    raw = np.minimum(np.hypot(i - 8, j - 8) / size, conemap.MAX_RATIO)
-    raw[8, 8] = conemap.MAX_RATIO  # the spike's top: nothing rises above it
+    di = (i - 5 + size // 2) % size - size // 2
+    dj = (j - 9 + size // 2) % size - size // 2
+    raw = np.hypot(di, dj) / size
+    raw[5, 9] = np.inf  # nothing rises above the peak
     expected = ndimage.minimum_filter(raw, size=3, mode="wrap")
-    assert np.allclose(cones, expected, atol=1e-6)
-    assert np.allclose(conemap.relaxed_cone_map_brute(field), expected, atol=1e-6)
+    assert np.allclose(conemap.cone_map_brute(field), expected, rtol=1e-6)
+    # exact where the rule is applied pair by pair (the 3x3 minimum reaches one texel further),
+    # never wider beyond, where rings are bounded at their inner radius
+    near = np.maximum(np.abs(di), np.abs(dj)) <= conemap.NEAR_RADIUS - 1
+    assert np.allclose(cones[near], expected[near], rtol=1e-6)
+    assert np.all(cones <= expected * (1 + 1e-6))
+    far = np.maximum(np.abs(di), np.abs(dj)) == 6  # ring (3, 7]: taken at 4 texels
+    assert np.allclose(cones[far], np.minimum(expected[far], 4 / size), rtol=1e-6)
 
 
-def steps_passing_two_crossings(field, cones, rays=3000, seed=0, depth=1e-4):
-    """How many random relaxed cone steps enter the solid and leave it again."""
+def test_relaxed_cones_are_wider_than_conservative(maps):
+    conservative, _ = maps["smooth", "conservative"]
+    relaxed, _ = maps["smooth", "relaxed"]
+    capped = np.minimum(conservative, conemap.RELAXED_MAX_RATIO)
+    assert np.all(relaxed >= capped * (1 - 1e-6))
+    assert relaxed.mean() > 1.03 * capped.mean()  # measured: 1.05x (the far rings bound both alike)
+
+
+def _march(field, cones, rays, seed, scale_factor=1.0):
+    """Random cone steps on the bilinear field: (steps that touch the solid, that leave it)."""
     rng = np.random.default_rng(seed)
-    texture = np.stack([field.heights, cones], axis=-1).astype(np.float32)
     p = rng.random((rays, 2))
     phi = rng.uniform(0, 2 * np.pi, rays)
     direction = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
     s = rng.choice([0.02, 0.05, 0.1, 0.2], rays)
     ratio = s * np.tan(np.arccos(rng.uniform(0.03, 1.0, rays)))
-    hc = np.array([bilinear_rg(texture, field.wrap, u, v) for u, v in p])
-    h, c = hc[:, 0], hc[:, 1]
+    # the cone read bilinearly, as the runtime reads it (here from the float map)
+    c = ndimage.map_coordinates(np.where(np.isinf(cones), 1e6, cones).astype(np.float64),
+                                [p[:, 1] * field.shape[0] - 0.5, p[:, 0] * field.shape[1] - 0.5],
+                                order=1, mode="grid-wrap" if field.wrap else "nearest")
+    c = np.minimum(c * scale_factor, 1e6)
+    h = field.sample(p)
     z = h + rng.random(rays) * (1.0 - h)
-    drop = c * (z - h) / (c + ratio)  # the step of reliefkit.methods.cone
+    drop = c * (z - h) / (c + ratio)
     w = np.linspace(0.0, 1.0, 1500)[None, :] * drop[:, None]
     points = p[:, None, :] + direction[:, None, :] * (ratio[:, None, None] * w[..., None])
     gap = (z[:, None] - w) - field.sample(points)  # > 0 in the air
+    depth = 1e-4
+    touched = np.any(gap[:, 1:] < -depth, axis=1)
     inside = np.cumsum(gap < -depth, axis=1) > 0
-    exits = np.any(inside & (gap > depth), axis=1)
-    return int(np.count_nonzero(exits))
+    left = np.any(inside & (gap > depth), axis=1)
+    return int(np.count_nonzero(touched)), int(np.count_nonzero(left))
 
 
 @pytest.mark.parametrize("name", ["smooth", "rough", "clamped"])
-def test_a_cone_step_never_passes_two_crossings(fields, maps, name):
-    field = fields[name]
-    cones, _ = maps[name]
-    assert steps_passing_two_crossings(field, cones) == 0
-    # the check can fail: cones three times as wide pass two crossings on some steps
-    assert steps_passing_two_crossings(field, np.minimum(3 * cones, 1.5)) > 0
+def test_a_conservative_step_never_passes_through_the_solid(fields, maps, name):
+    cones, _ = maps[name, "conservative"]
+    touched, passed = _march(fields[name], cones, 3000, 0)
+    # the rule holds on texels; between them the bilinear surface may reach a sliver into a
+    # cone, so a step rarely grazes the solid (measured: 0-5 of 3000 steps) and never leaves it
+    assert passed == 0 and touched <= 9
+    # the check can fail: cones three times as wide enter the solid on many steps
+    assert _march(fields[name], cones, 3000, 0, scale_factor=3.0)[0] > 30
 
 
-def test_very_rough_field_needs_the_neighbourhood_minimum():
-    field = smooth_field((64, 64), 0.6, 3)
-    cones = conemap.relaxed_cone_map(field)
-    assert steps_passing_two_crossings(field, cones, seed=1) == 0
+@pytest.mark.parametrize("name", ["smooth", "rough", "clamped"])
+def test_a_relaxed_step_never_passes_two_crossings(fields, maps, name):
+    cones, _ = maps[name, "relaxed"]
+    assert _march(fields[name], cones, 3000, 1)[1] == 0
+    assert _march(fields[name], np.minimum(3 * cones, 3.0), 3000, 1)[1] > 0
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(6, 20), st.integers(6, 20), st.integers(0, 2**31 - 1), st.booleans())
+def test_random_fields_any_shape(rows, cols, seed, wrap):
+    rng = np.random.default_rng(seed)
+    field = rk.HeightField(rng.random((rows, cols)), "wrap" if wrap else "clamp")
+    for kind in ("conservative", "relaxed"):
+        fast = conemap.build_cone_map(field, kind)
+        brute = conemap.cone_map_brute(field, kind)
+        assert np.all(fast <= brute * (1 + 1e-6) + 1e-9)
+        assert np.all(fast > 0)
+
+
+def test_encoding_never_widens_a_cone(maps):
+    cones, _ = maps["rough", "conservative"]
+    stored = quantize(conemap.encode_ratio(cones), "unorm16", "down")
+    decoded = conemap.decode_ratio(stored)
+    assert np.all(decoded <= cones)
+    finite = np.isfinite(cones)
+    assert np.allclose(decoded[finite], cones[finite], rtol=1e-3, atol=1e-4)
+    assert np.isinf(conemap.decode_ratio(conemap.encode_ratio(np.inf)))
 
 
 def test_cone_map_depends_only_on_the_heights(fields):
     field = fields["rough"]
     again = rk.HeightField(field.heights.copy(), field.addressing)
-    assert np.array_equal(conemap.relaxed_cone_map(field), conemap.relaxed_cone_map(again))
+    assert np.array_equal(conemap.build_cone_map(field), conemap.build_cone_map(again))
 
 
 def test_cache_round_trip(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     field = smooth_field((32, 32), 2.0, 4)
-    cones, info = conemap.cone_map(field)
+    cones, info = conemap.cone_map(field, "relaxed")
     assert not info.cached and info.nbytes == 32 * 32 * 4 and info.name == "relaxed cone map"
     folder = tmp_path / "reliefkit" / "conemaps"
     assert conemap.cache_dir() == folder
     files = sorted(p.name for p in folder.iterdir())
-    assert files == [f"{field.content_hash}-v{conemap.VERSION}.npy"]  # no temporary left over
-    again, info = conemap.cone_map(field)
+    assert files == [f"{field.content_hash}-relaxed-v{conemap.VERSION}.npy"]  # no temporary
+    again, info = conemap.cone_map(field, "relaxed")
     assert info.cached and np.array_equal(again, cones)
     # a damaged entry is rebuilt, not trusted
     (folder / files[0]).write_bytes(b"not a cone map")
-    rebuilt, info = conemap.cone_map(field)
+    rebuilt, info = conemap.cone_map(field, "relaxed")
     assert not info.cached and np.array_equal(rebuilt, cones)
-    uncached, info = conemap.cone_map(field, cache=False)
+    uncached, info = conemap.cone_map(field, "relaxed", cache=False)
     assert not info.cached and np.array_equal(uncached, cones)
 
 
-def test_bad_builder_options():
+def test_bad_input():
     field = rk.HeightField(np.full((4, 4), 0.5))
-    with pytest.raises(ValueError):
-        conemap.relaxed_cone_map(field, max_ratio=0.0)
-    with pytest.raises(ValueError):
-        conemap.relaxed_cone_map_brute(field, margin_texels=-1.0)
+    with pytest.raises(ValueError, match="kind"):
+        conemap.cone_map(field, "wide")
+    with pytest.raises(ValueError, match="HeightField"):
+        conemap.build_cone_map(np.zeros((4, 4)))

@@ -297,3 +297,35 @@ def trace_ray(heights, wrap, maxima, use_pyramid, p0u, p0v, vu, vv, vh, s, t_sta
         level = min(1, highest)
         skipped = 0
     return t_hi, steps, cells, False
+
+
+@_routine
+def solve_segment(heights, wrap, p0u, p0v, vu, vv, vh, s, t_hi, t_lo, max_cells):
+    """The largest root on ``[t_lo, t_hi]``, solving each cell the segment crosses, top down.
+
+    Returns ``(found, t, cells)``: ``found`` false means ``f < 0`` on the whole segment (as far
+    as ``max_cells`` patch reads reach; ``t`` is then where the reads stopped).
+    """
+    rows, cols = heights.shape
+    t_max = s / vh
+    sx = _axis_step(vu, cols, t_max)
+    sy = _axis_step(vv, rows, t_max)
+    cj = _locate(t_hi, sx, cols, wrap, p0u, vu)
+    ci = _locate(t_hi, sy, rows, wrap, p0v, vv)
+    cells = 0
+    while cells < max_cells:
+        cells += 1
+        ex = _exit_t(cj, sx, cols, wrap, p0u, vu)
+        ey = _exit_t(ci, sy, rows, wrap, p0v, vv)
+        lo = min(max(ex, ey, t_lo), t_hi)
+        found, t = _solve_cell(heights, wrap, ci, cj, lo, t_hi, p0u, p0v, vu, vv, vh, s)
+        if found:
+            return True, t, cells
+        if lo <= t_lo:
+            return False, t_lo, cells
+        if ex >= lo:
+            cj += sx
+        if ey >= lo:
+            ci += sy
+        t_hi = lo
+    return False, t_hi, cells

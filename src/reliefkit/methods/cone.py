@@ -30,8 +30,9 @@ import math
 import numpy as np
 
 from .._numba import device, kernel, prange
-from ..materials.conemap import cone_map
-from ..materials.maps import TextureMap
+from ..materials.conemap import RELAXED_MAX_RATIO, cone_map
+from ..materials.maps import TextureMap, quantize
+from ..materials.precompute import Precompute
 from ..materials.sampling import bilinear_rg
 from ._march import search_columns
 from .registry import Method, Param, register
@@ -89,15 +90,22 @@ def _cone(texture, wrap, pu, pv, vu, vv, vh, t_max, cone_steps, binary_steps,
 
 
 def _prepare(field, *, cone_steps, binary_steps):
-    cones, precompute = cone_map(field)
-    texture = np.ascontiguousarray(np.stack([field.heights, cones], axis=-1), dtype=np.float32)
-    return texture, precompute
+    cones, built = cone_map(field, "relaxed")
+    # as the published map ships: the height and the cone ratio (≤ 1) in unorm channels, here
+    # 16-bit; the ratio rounded down, so a cone is never wider than built
+    texture = np.stack([quantize(field.heights, "unorm16"),
+                        quantize(cones / RELAXED_MAX_RATIO, "unorm16", "down")], axis=-1)
+    texture = np.ascontiguousarray(texture, dtype=np.float32)
+    return texture, Precompute("relaxed cone map", built.seconds, int(texture.size * 2),
+                               built.cached)
 
 
 def _textures(field, texture):
-    return (TextureMap("rk_cone_map", (texture,), "float32", ("height", "relaxed cone ratio"),
-                       "h = R; c = G (horizontal texture units per unit of normalised height)",
-                       mipmaps="auto", wrap=field.wrap, rounding="float32, as built"),)
+    return (TextureMap("rk_cone_map", (texture,), "unorm16", ("height", "relaxed cone ratio"),
+                       "h = R; c = G (horizontal texture units per unit of normalised height, "
+                       "at most 1)", mipmaps="auto", wrap=field.wrap,
+                       rounding="height to nearest; G rounded down (a cone never wider than "
+                       "built)"),)
 
 
 def _kernel(field, rays, prepared, *, cone_steps, binary_steps):

@@ -6,15 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..materials.precompute import Precompute
 
-@dataclass(frozen=True)
-class Precompute:
-    """Data a method built from the height field before tracing (reported apart from fetches)."""
-
-    name: str
-    seconds: float
-    nbytes: int
-    cached: bool = False
+__all__ = ["Hits", "Precompute"]
 
 
 @dataclass

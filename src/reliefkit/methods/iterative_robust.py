@@ -1,48 +1,56 @@
-"""``iterative_robust``: the paper's update made safe — reliefkit's own method.
+"""``iterative_robust``: the paper's update made safe and cheap — reliefkit's own method.
 
-The paper's iteration (formulas (4)–(5)) moves along the view ray by the gap ``d = h − h_V``:
+The paper's iteration (formulas (4)–(5)) moves along the view ray by the gap ``d = h − H``:
 ``P += d·w, H += d·V_h`` (``w = s·V_uv``, ``H`` the ray height in units of s). Started from the
 paper's bottom plane it climbs to the crossing nearest ``P0`` (a hidden one on rays that cross the
 surface more than once) and oscillates on steep walls. This method keeps that multiply/add update
-and changes four things, each a general rule (nothing is tuned per material):
+— every descent step is ``P += γ·d·w, H += γ·d·V_h`` — and chooses the gain ``γ`` so that a step
+can never pass the visible crossing unnoticed, and so that it is long. Each rule is general
+(nothing is tuned per material); ``budget``, the error a user accepts in texels, sets where it
+stops.
 
-1. **Start at the top** of the relief volume (``H = 1``), so the first crossing met is the one
-   nearest the eye — the visible one.
-2. **Bound each step by the relaxed cone map** (precomputed from the height field, DESIGN §4's
-   contract). Above the surface ``d < 0``; the update is applied with a gain
-   ``γ = c / (c·V_h + s·sin θ)``, where ``c`` is the relaxed cone ratio read with the height (one
-   RG texture read: one fetch). ``γ·d`` is exactly the relaxed cone step of Policarpo & Oliveira
-   (2007): it never passes more than one crossing, and where the cone is wide (``c → ∞``) it is
-   Kaneko's step from the current point (``γ → 1/V_h``), which lands on flat ground at once — where
-   the paper's own gain of 1 only shrinks the error by ``(1 − V_h)`` per step.
-3. **Hand over to the min–max pyramid walk** where a cone step would be shorter than
-   ``walk_below`` texels: narrow cones mean relief at texel scale (photographed materials) or a
-   ridge the ray grazes, where cone steps creep geometrically and a forced longer step could skip a
-   thin crossing. From that point, which is above the surface, the exact cell walk
-   (:mod:`reliefkit.methods._walk`) finds the first crossing.
-4. **Refine inside the bracket** once a step lands under the surface: the last point above and the
-   first below bracket the visible root; the same update with the secant gain
-   ``γ = (t_a − t_b) / (s·(d_b − d_a))`` (regula falsi, Illinois-safeguarded, with a bisection
-   whenever a step did not halve the bracket) converges fast and can neither leave the bracket nor
-   oscillate.
+1. **One fetch for rays that cross at most ``2·budget`` texels** from the top of the relief
+   volume to the bottom: any point of such a ray is within ``budget`` of the hit, and Kaneko's
+   step from its middle, ``t = s·h/V_h``, gives the depth.
+2. **Start at the top** (``H = 1``), so the first crossing met is the one nearest the eye.
+3. **Cone-bounded steps.** Each fetch reads the height and the *conservative* cone ratio ``c`` of
+   the point below the ray (one RG texture read): no relief lies inside that cone, so the gain
+   ``γ_c = c/(c·V_h + s·sin θ)`` moves the ray to the cone's boundary without touching the
+   surface (Dummer 2006; where the cone is wide, ``γ_c → 1/V_h``: Kaneko's step from the current
+   point, which lands on flat ground at once, where the paper's gain of 1 only shrinks the error
+   by ``1 − V_h`` per step).
+4. **Longer steps, verified.** A cone step shrinks as the ray nears the surface, so the step taken
+   is ``overrelax`` times the cone step and never shorter than ``budget`` texels along the ray.
+   Past the cone's boundary the step is not covered; the cone read at the landing point covers
+   it backwards when ``c_n·(g_n + u) > u·r`` (``g_n`` the landing point's gap, ``u`` the part
+   not covered, ``r = s·tan θ``: no relief higher than the ray can lie within it), as over-relaxed
+   sphere tracing verifies its steps (Keinert et al. 2014). Where the check fails, the part not
+   covered is solved exactly cell by cell (the bilinear patch along the ray is a quadratic; one
+   patch read each) when it spans at most :data:`SOLVE_CELLS` cells, else the ray goes back to the
+   cone's boundary (one fetch) and takes a plain cone step.
+5. **Refine inside the bracket** once a step lands under the surface: the last point above (its
+   cone's boundary, in fact: the cone is empty) and the point below bracket the visible root; the
+   same update with the secant gain ``γ = (t_a − t_b)/(s·(d_b − d_a))`` (regula falsi with the
+   Illinois rule) narrows it; it stops when the bracket spans at most ``2·budget`` texels or the
+   last secant correction was under ``budget/2`` texels, and returns the secant point of the
+   bracket (no further fetch).
 
-It stops when ``|d| < threshold`` (as the paper's method does) or when the bracket is narrower than
-``tolerance`` texels; the final estimate is the secant point of the last bracket (no extra fetch).
-``converged`` is false where the descent ran out of ``max_steps`` above the surface or the bracket
-was still wide after ``refine_steps``.
+It also stops when ``|d| < threshold`` (as the paper's method does). ``converged`` is false where
+``max_steps`` ran out above the surface or the bracket was still wide after ``refine_steps``.
 
-A descent step costs 5 multiplications, 5 additions and 1 division besides its fetch — the
-paper's 3 and 4 plus the gain (``reliefkit ops`` counts them from the compiled shader); the
-pyramid walk, where a ray is handed over, costs far more per step.
+A descent step costs the paper's 3 multiplications and 4 additions plus the gain, its bound and
+the check (``reliefkit ops`` counts them from the compiled shader).
 
 References
 ----------
 The paper: "An iterative method for improving the realism of relief-surface image synthesis that
 takes the occlusion of bumps (the parallax effect) into account", formulas (4)–(5).
-Policarpo, F., Oliveira, M. M. (2007). Relaxed cone stepping for relief mapping. GPU Gems 3,
-ch. 18. Tevs, A., Ihrke, I., Seidel, H.-P. (2008). Maximum mipmaps for fast, accurate, and
-scalable dynamic height field rendering. I3D 2008. Dowell, M., Jarratt, P. (1971). A modified
-regula falsi method for computing the root of an equation. BIT 11 (the Illinois rule).
+Dummer, J. (2006). Cone step mapping: an iterative ray-heightfield intersection algorithm.
+Valasek, G., Bán, R. (2022). Quick cone map generation on the GPU. Eurographics short papers.
+Keinert, B., Schäfer, H., Korndörfer, J., Ganse, U., Stamminger, M. (2014). Enhanced sphere
+tracing. STAG 2014 (over-relaxed steps, verified by the next step's bound).
+Dowell, M., Jarratt, P. (1971). A modified regula falsi method for computing the root of an
+equation. BIT 11 (the Illinois rule).
 
 Examples
 --------
@@ -60,118 +68,166 @@ import math
 
 import numpy as np
 
-from .._numba import kernel, prange
+from .._numba import device, kernel, prange
 from ..materials import conemap
-from ..materials.maps import TextureMap
-from ..materials.pyramid import min_max_pyramid
+from ..materials.maps import TextureMap, quantize
+from ..materials.precompute import Precompute
 from ..materials.sampling import bilinear_rg
-from ._walk import trace_ray
-from .hits import Precompute
+from ._walk import solve_segment
 from .registry import Method, Param, register
+
+#: the longest uncovered part of a step that is solved exactly, in cells along the ray
+SOLVE_CELLS = 2
+
+
+@device
+def _height_cone(texture, wrap, u, v):
+    """Height and conservative cone ratio at (u, v): one read of the RG map (one fetch).
+
+    G holds ``g = c/(1 + c)`` (:func:`reliefkit.materials.conemap.encode_ratio`).
+    """
+    h, g = bilinear_rg(texture, wrap, u, v)
+    return h, (g / (1.0 - g) if g < 1.0 else math.inf)
 
 
 @kernel
-def _robust(heights, texture, maxima, wrap, p0u, p0v, vu, vv, vh, s, max_steps, walk_below,
-            refine_steps, threshold, tolerance, t_out, fetches, iterations, converged):
-    rows, cols = heights.shape
-    top_level = maxima.shape[0] - 1
+def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_steps,
+            threshold, budget, overrelax, t_out, fetches, iterations, converged):
+    rows = texture.shape[0]
+    cols = texture.shape[1]
     for k in prange(p0u.shape[0]):
         a = vh[k]
-        b = s * math.sqrt(vu[k] * vu[k] + vv[k] * vv[k])  # s·sin θ, per ray
+        b = s * math.sqrt(vu[k] * vu[k] + vv[k] * vv[k])  # s·sin θ
         wu = s * vu[k]
         wv = s * vv[k]
         t_max = s / a
-        texels_per_t = math.sqrt((vu[k] * cols) ** 2 + (vv[k] * rows) ** 2)
-        t_tol = tolerance / texels_per_t if texels_per_t > 0.0 else 0.0
-        # A cone step shorter than ``walk_below`` texels hands the ray over (in units of γ·d).
-        step_floor = walk_below / (s * texels_per_t) if texels_per_t > 0.0 else -1.0
-        # 1. start at the top of the relief volume: H = 1, t = t_max
+        r = b / a  # uv travel per unit of ray height H
+        per_t = math.sqrt((vu[k] * cols) ** 2 + (vv[k] * rows) ** 2)  # texels per unit t
+        per_h = per_t * t_max  # texels per unit of H
+        n_fetch = 0
+        done = False
+        if per_h <= 2.0 * budget:
+            # 1. the whole ray spans at most 2·budget texels: any point of it is within budget
+            # of the hit, and Kaneko's step from its middle gives the depth (one fetch)
+            h, c = _height_cone(texture, wrap, p0u[k] + 0.5 * t_max * vu[k],
+                                p0v[k] + 0.5 * t_max * vv[k])
+            t_out[k] = s * h / a
+            fetches[k] = 1
+            iterations[k] = 1
+            converged[k] = True
+            continue
+        floor_h = budget / per_h  # the shortest step, budget texels along the ray
+        # 2. the top of the relief volume
         ray_h = 1.0
         pu = p0u[k] + t_max * vu[k]
         pv = p0v[k] + t_max * vv[k]
-        ray_h_a = 1.0
-        d_a = -1.0
-        n_fetch = 0
-        done = False
+        h, c = _height_cone(texture, wrap, pu, pv)
+        n_fetch += 1
+        d = h - ray_h
+        t = t_max
         bracket = False
-        stalled = False
-        d = 0.0
-        # 2. relaxed-cone-bounded descent with the paper's update
-        for _ in range(max_steps):
-            h, c = bilinear_rg(texture, wrap, pu, pv)
-            n_fetch += 1
-            d = h - ray_h
-            if d >= 0.0:
-                bracket = True
-                break
+        t_a = t_max
+        d_a = d
+        top_a = t_max  # the bracket's upper end, tightened to the last cone's boundary
+        plain = False  # after going back to a cone's boundary: one step without overrelax
+        if d >= 0.0:
+            done = True  # the top is on the surface (h = 1)
+        while not done and n_fetch < max_steps:
             if -d < threshold:
                 done = True
                 break
-            step = c / (c * a + b) * d  # the gain γ times d
-            if -step < step_floor:
-                stalled = True
-                break
-            ray_h_a = ray_h
+            gap = -d
+            # 3. the conservative cone step, and 4. the step taken: longer, at least budget texels
+            gain_c = c / (c * a + b) if c < math.inf else 1.0 / a
+            drop_c = gain_c * gap * a
+            drop = max((1.0 if plain else overrelax) * drop_c, floor_h)
+            plain = False
+            gain = drop / (gap * a)
+            t_a = t
             d_a = d
-            pu = pu + step * wu  # formula (4)
-            pv = pv + step * wv
-            ray_h = ray_h + step * a  # formula (5)
-        # (5) keeps t·V_h = s·H, so t is recovered from the ray height, as in ``iterative``
-        t = s * ray_h / a
-        t_a = s * ray_h_a / a
-        if stalled:
-            # Cones this narrow mean relief at texel scale (or a grazed ridge): from this point,
-            # which is above the surface, the min–max pyramid walk finds the first crossing.
-            t, walked, _, done = trace_ray(heights, wrap, maxima, True, p0u[k], p0v[k], vu[k],
-                                           vv[k], a, s, t, min(1, top_level))
-            n_fetch += walked
-        elif bracket:
-            # 3. the same update with the secant gain inside [t_b, t_a]; Illinois halving, and
-            # a bisection whenever the last step did not halve the bracket (walls, kinks)
+            top_a = s * (ray_h - drop_c) / a
+            pu_a = pu
+            pv_a = pv
+            h_a = ray_h
+            pu = pu + gain * d * wu  # formula (4)
+            pv = pv + gain * d * wv
+            ray_h = ray_h + gain * d * a  # formula (5)
+            if ray_h <= 0.0:
+                ray_h = 0.0
+                pu = p0u[k]
+                pv = p0v[k]
+            h, c = _height_cone(texture, wrap, pu, pv)
+            n_fetch += 1
+            d = h - ray_h
+            t = s * ray_h / a  # (5) keeps t·V_h = s·H, as in ``iterative``
+            if d >= 0.0:
+                bracket = True
+                break
+            cover = (h_a - drop_c) - ray_h  # the part of the step the first cone did not cover
+            if cover <= 0.0 or c * (-d + cover) > cover * r:
+                continue
+            # the landing point's cone does not cover it either
+            cells = cover * per_h
+            if cells <= SOLVE_CELLS:
+                found, t_root, read = solve_segment(heights, wrap, p0u[k], p0v[k], vu[k], vv[k], a,
+                                                    s, top_a, t, SOLVE_CELLS + 2)
+                n_fetch += read
+                if found:
+                    t = t_root
+                    done = True
+                continue
+            # too long to solve: back to the cone's boundary, a plain cone step from there
+            ray_h = h_a - drop_c
+            pu = pu_a + gain_c * (-gap) * wu
+            pv = pv_a + gain_c * (-gap) * wv
+            h, c = _height_cone(texture, wrap, pu, pv)
+            n_fetch += 1
+            d = h - ray_h
+            t = s * ray_h / a
+            plain = True
+            if d >= 0.0:  # touching the surface at the cone's boundary
+                done = True
+        if bracket:
+            # 5. the secant gain inside [t_b, t_a]; the root lies below the cone's boundary
             t_b = t
             d_b = d
             side = 0
-            width = t_a - t_b
-            bisect = False
+            estimate = t_b + (t_a - t_b) * d_b / (d_b - d_a)
             if d_b < threshold:
+                estimate = t_b
                 done = True
             for _ in range(refine_steps):
-                if done or t_a - t_b <= t_tol:
+                if done or (min(t_a, top_a) - t_b) * per_t <= 2.0 * budget:
                     done = True
                     break
-                if bisect:
-                    t = 0.5 * (t_a + t_b)
-                    side = 0
-                else:
-                    gain = (t_a - t_b) / (s * (d_b - d_a))
-                    t = t_b + s * gain * d_b
-                pu = p0u[k] + t * vu[k]
-                pv = p0v[k] + t * vv[k]
-                h, c = bilinear_rg(texture, wrap, pu, pv)
+                t_s = estimate
+                pu = p0u[k] + t_s * vu[k]
+                pv = p0v[k] + t_s * vv[k]
+                h, c = _height_cone(texture, wrap, pu, pv)
                 n_fetch += 1
-                d = h - t * a / s
+                d = h - t_s * a / s
                 if abs(d) < threshold:
+                    estimate = t_s
                     done = True
                     break
-                if d >= 0.0:  # still under: the new point is the lower end
-                    t_b = t
+                if d >= 0.0:  # under: the new lower end
+                    t_b = t_s
                     d_b = d
                     if side == 1:
                         d_a *= 0.5
                     side = 1
                 else:
-                    t_a = t
+                    t_a = t_s
                     d_a = d
+                    top_a = t_s
                     if side == -1:
                         d_b *= 0.5
                     side = -1
-                bisect = t_a - t_b > 0.5 * width
-                width = t_a - t_b
-            if not (abs(d) < threshold):
-                # final estimate: the secant point of the last bracket (no further fetch)
-                t = t_b + (t_a - t_b) * d_b / (d_b - d_a)
-                if t_a - t_b <= t_tol:
+                estimate = t_b + (t_a - t_b) * d_b / (d_b - d_a)
+                if abs(estimate - t_s) * per_t <= 0.5 * budget:
                     done = True
+                    break
+            t = min(max(estimate, t_b), min(t_a, top_a))
         t_out[k] = min(max(t, 0.0), t_max)
         fetches[k] = n_fetch
         iterations[k] = n_fetch
@@ -179,33 +235,29 @@ def _robust(heights, texture, maxima, wrap, p0u, p0v, vu, vv, vh, s, max_steps, 
 
 
 def _prepare(field, **params):
-    # The cone map already keeps each texel's narrowest cone of its 3×3 neighbourhood, so a
-    # cone read bilinearly anywhere in a cell is never wider than any of the cell's corners'.
-    cones, built = conemap.cone_map(field)
-    # heights and cone ratios as one (H, W, 2) texture: one read gives both (one fetch)
-    texture = np.ascontiguousarray(np.stack([field.heights, cones], axis=-1), dtype=np.float32)
-    pyramid, pyramid_cached = min_max_pyramid(field)
-    report = Precompute("relaxed cone map + min–max pyramid",
-                        built.seconds + (0.0 if pyramid_cached else pyramid.build_seconds),
-                        int(cones.nbytes) + int(pyramid.nbytes), built.cached and pyramid_cached)
-    return (texture, pyramid.maxima), report
+    cones, built = conemap.cone_map(field, "conservative")
+    # height and encoded cone in 16-bit channels, as shipped; the cone rounded down (narrower)
+    texture = np.stack([quantize(field.heights, "unorm16"),
+                        quantize(conemap.encode_ratio(cones), "unorm16", "down")], axis=-1)
+    texture = np.ascontiguousarray(texture, dtype=np.float32)
+    # the exact cell solve reads the same 16-bit heights as the R channel
+    heights = np.ascontiguousarray(texture[..., 0])
+    report = Precompute("conservative cone map", built.seconds, int(texture.size * 2),
+                        built.cached)
+    return (texture, heights), report
 
 
 def _textures(field, data):
-    texture, maxima = data
-    return (
-        TextureMap("rk_cone_map", (texture,), "float32", ("height", "relaxed cone ratio"),
-                   "h = R; c = G (horizontal texture units per unit of normalised height)",
-                   mipmaps="auto", wrap=field.wrap, rounding="float32, as built"),
-        TextureMap("rk_pyramid", tuple(maxima), "float32", ("window maximum",),
-                   "max of h over the (2^(L+1) - 1)^2 cells centred on a cell, layer L",
-                   filtering="nearest", wrap=field.wrap, rounding="float32, as built",
-                   layout="array"),
-    )
+    texture, _ = data
+    return (TextureMap("rk_cone_map", (texture,), "unorm16", ("height", "cone ratio"),
+                       "h = R; conservative cone ratio c = G/(1 - G) (horizontal texture units "
+                       "per unit of normalised height; G = 1: no relief rises anywhere)",
+                       wrap=field.wrap, rounding="height to nearest; G rounded down (a cone "
+                       "never wider than built)"),)
 
 
-def _kernel(field, rays, prepared, *, max_steps, walk_below, refine_steps, threshold, tolerance):
-    texture, maxima = prepared
+def _kernel(field, rays, prepared, *, max_steps, refine_steps, threshold, budget, overrelax):
+    texture, heights = prepared
     p0 = rays.p0
     _, _, vu, vv, vh = rays.columns()
     n = vu.shape[0]
@@ -213,28 +265,29 @@ def _kernel(field, rays, prepared, *, max_steps, walk_below, refine_steps, thres
     fetches = np.empty(n, dtype=np.int32)
     iterations = np.empty(n, dtype=np.int32)
     converged = np.empty(n, dtype=np.bool_)
-    _robust(field.heights, texture, maxima, field.wrap, np.ascontiguousarray(p0[:, 0]),
-            np.ascontiguousarray(p0[:, 1]), vu, vv, vh, rays.scale, max_steps, walk_below,
-            refine_steps, threshold, tolerance, t, fetches, iterations, converged)
+    _robust(texture, heights, field.wrap, np.ascontiguousarray(p0[:, 0]),
+            np.ascontiguousarray(p0[:, 1]), vu, vv, vh, rays.scale, max_steps, refine_steps,
+            threshold, budget, overrelax, t, fetches, iterations, converged)
     return t, fetches, iterations, converged
 
 
 register(Method(
     name="iterative_robust",
     kind="own",
-    summary="the paper's update from the top, each step bounded by the relaxed cone map, "
-    "then secant refinement in the bracket",
+    summary="the paper's update from the top, each step a verified, over-relaxed conservative "
+    "cone step, then secant refinement to the error budget",
     reference="this project (after the paper, formulas (4)–(5))",
     params=(
-        Param("max_steps", 256, "cone-bounded descent steps at most (one fetch each)", minimum=1,
-              maximum=4096),
+        Param("budget", 1.0, "the accepted error in texels: the shortest step along the ray, "
+              "and refinement stops once the bracket spans 2·budget texels (or the last secant "
+              "correction was under budget/2)", minimum=0.0),
+        Param("overrelax", 1.3, "each step is this many cone steps, verified by the cone at "
+              "the landing point", minimum=1.0, maximum=4.0),
+        Param("max_steps", 256, "fetches at most for the descent (a cap on the lanes' tail)",
+              minimum=1, maximum=4096),
         Param("refine_steps", 16, "secant steps at most inside the bracket", minimum=0,
               maximum=64),
         Param("threshold", 1e-4, "stop when |h − h_V| is below this, in units of the scale s",
-              minimum=0.0),
-        Param("walk_below", 1.0, "hand over to the min–max pyramid walk when a cone step is "
-              "shorter than this, in texels along the ray", minimum=0.0),
-        Param("tolerance", 0.1, "stop refining when the bracket is narrower than this, in texels",
               minimum=0.0),
     ),
     kernel=_kernel,
