@@ -1,7 +1,6 @@
 """CPU overhead of a search method over the height fetches it makes (issue 2's target).
 
     .venv/bin/python benchmarks/bench_overhead.py [--rays 256] [--size 512] [--repeats 9]
-                                                  [--conemap]
 
 ``pom`` with a fixed 32 layers and ``early_exit=False`` samples all 33 layers of every ray. Its
 time through ``reliefkit.trace`` is compared with 33 calls of ``HeightField.sample`` on the very
@@ -10,8 +9,7 @@ method costs little beyond its fetches. Rays: a 256² grid of P0 over one tile o
 random field (Gaussian-filtered noise, wrap), θ = 60°, φ = 30°, s = 0.1. Both sides are timed in
 the same run, alternately, after a warm-up; the medians are printed.
 
-``--conemap`` also times the fast relaxed cone map build on the same 512² field (target: ≤ 120 s
-on 2 cores), without the disk cache.
+The precomputation of the methods that need one is timed by ``benchmarks/bench_precompute.py``.
 """
 
 from __future__ import annotations
@@ -25,7 +23,6 @@ import numpy as np
 from scipy import ndimage
 
 import reliefkit as rk
-from reliefkit.materials import conemap
 
 
 def smooth_field(size: int, sigma: float = 8.0, seed: int = 0) -> rk.HeightField:
@@ -39,7 +36,6 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--rays", type=int, default=256, help="rays per side of the P0 grid")
     parser.add_argument("--size", type=int, default=512, help="height field size")
     parser.add_argument("--repeats", type=int, default=9, help="timed runs of each side")
-    parser.add_argument("--conemap", action="store_true", help="also time the cone map build")
     args = parser.parse_args(argv)
 
     field = smooth_field(args.size)
@@ -78,14 +74,6 @@ def main(argv: list[str] | None = None) -> None:
     ratio = t_method / t_base
     print(f"ratio of medians {ratio:.3f} (target ≤ 1.2): {'met' if ratio <= 1.2 else 'NOT met'}; "
           f"ratio of minima {min(method) / min(baseline):.3f}")
-
-    if args.conemap:
-        conemap.relaxed_cone_map(smooth_field(16))  # compile outside the timing
-        start = time.perf_counter()
-        cones = conemap.relaxed_cone_map(field)
-        seconds = time.perf_counter() - start
-        print(f"relaxed cone map {args.size}²: {seconds:.1f} s (target ≤ 120 s on 2 cores), "
-              f"cone ratio median {np.median(cones):.3f}, p5 {np.percentile(cones, 5):.3f}")
 
 
 if __name__ == "__main__":

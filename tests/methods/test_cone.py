@@ -10,6 +10,7 @@ from scipy import ndimage
 
 import reliefkit as rk
 from reliefkit.materials import conemap
+from reliefkit.materials.maps import quantize
 from reliefkit.methods.cone import cone_step
 
 
@@ -43,7 +44,7 @@ def test_precompute_is_reported():
     assert hits.precompute is not None
     assert hits.precompute.name == "relaxed cone map"
     assert hits.precompute.nbytes == field.heights.size * 4
-    cones, info = conemap.cone_map(field)  # the map traced with is the one cached on disk
+    cones, info = conemap.cone_map(field, "relaxed")  # the map traced with, cached on disk
     assert info.cached and cones.shape == field.shape
 
 
@@ -72,8 +73,9 @@ def test_pierced_rays_bracket_the_visible_crossing():
     for theta in (40.0, 65.0, 80.0):
         view = rk.view_vector(theta, 20.0)
         hits = rk.trace("cone", field, uv, view, scale=s)
-        under = s * field.sample(hits.uv) - hits.t * view[2]
-        # where converged, the returned point is under the surface
+        stored = rk.HeightField(quantize(field.heights, "unorm16"))  # the map's 16-bit heights
+        under = s * stored.sample(hits.uv) - hits.t * view[2]
+        # where converged, the returned point is under the surface the map holds
         assert np.all(under[hits.converged] >= -1e-12)
         exact = rk.trace("exact", field, uv, view, scale=s)
         slack = 2e-3 / field.shape[1] / math.sin(math.radians(theta))

@@ -76,17 +76,23 @@ def own_residual_holds(name: str, field, hits, view, scale, params) -> np.ndarra
         return np.abs(d) < params["threshold"] + eps  # |h(P) − H| < threshold
     if name == "secant":
         return np.abs(d) <= params["tolerance"] + eps  # its |Δh| ≤ tolerance (height units)
-    if name in {"cone", "qdm"}:
+    if name == "cone":
+        # a point under the surface of the map it reads, whose heights are 16-bit (half a code)
+        return d >= -0.5 / 65535 - eps
+    if name == "qdm":
         return d >= -eps  # a point under the surface was found
     if name == "steep":
         return d >= -eps  # the first sample under the surface
     if name == "iterative_robust":
-        # |d| < threshold, or a bracket narrower than `tolerance` texels around the estimate
+        # |d| < threshold, or a bracket of 2·budget texels around the estimate (which covers
+        # the whole of a ray that short)
         rows, cols = field.shape
         texels_per_t = np.hypot(view[0] * cols, view[1] * rows)
-        width = params["tolerance"] / texels_per_t if texels_per_t > 0 else 0.0
+        width = 2 * params["budget"] / texels_per_t if texels_per_t > 0 else np.inf
         near = np.abs(d) < params["threshold"] + eps
-        return near | bracket_within(field, hits, view, scale, width * (1 + 1e-6) + 1e-12)
+        short = np.full(hits.shape, (scale / view[2]) <= width)
+        return near | short | bracket_within(field, hits, view, scale,
+                                             min(width, scale / view[2]) * (1 + 1e-6) + 1e-12)
     if name in {"exact", "maxmip"}:
         # on the surface, or at P0 (f(0) = s·h(P0) ≥ 0: the ray starts under or on it)
         return (np.abs(d) < 1e-6) | ((hits.t == 0.0) & (d >= 0.0))

@@ -9,7 +9,8 @@ import pytest
 from scipy import ndimage
 
 import reliefkit as rk
-from reliefkit.materials.conemap import MAX_RATIO
+from reliefkit.materials.conemap import RELAXED_MAX_RATIO
+from reliefkit.materials.maps import quantize
 from reliefkit.methods import get
 
 LINEAR = ("steep", "pom", "relief", "secant")
@@ -45,6 +46,8 @@ def test_constant_field_root(name, theta):
     view = rk.view_vector(theta, 30.0)
     hits = rk.trace(name, field, grid(4), view, scale=s)
     t_max = s / view[2]
+    if name == "cone":  # its map holds the heights in 16 bits
+        level = float(quantize(level, "unorm16"))
     root = s * level / view[2]
     error = np.abs(hits.t - root)
     if name == "steep":
@@ -60,11 +63,20 @@ def test_constant_field_root(name, theta):
         # flat ground has no ridge (widest cones): the gap shrinks by r/(c + r) per step and
         # the ray never pierces the surface, so bisecting the last step keeps its lower end
         ratio = s * math.tan(math.radians(theta))
-        q = ratio / (MAX_RATIO + ratio)
+        q = ratio / (RELAXED_MAX_RATIO + ratio)
         expected = s * (level + (1 - level) * q**15) / view[2]
         assert np.allclose(hits.t, expected, rtol=1e-9, atol=0)
-        assert np.all(hits.t >= root) and not np.any(hits.converged)
-        assert np.all(hits.fetches == 15 + 6)
+        assert np.all(hits.t >= root)
+        # it "pierces" only where the float64 gap rounds to nothing next to h: replay the march
+        z, pierced, reads = 1.0, False, 0
+        for _ in range(15):
+            reads += 1
+            if z <= level:
+                pierced = True
+                break
+            z = z - RELAXED_MAX_RATIO * (z - level) / (RELAXED_MAX_RATIO + ratio)
+        assert np.all(hits.converged == pierced)
+        assert np.all(hits.fetches == reads + 6)
         if theta <= 60:
             assert np.all(error <= 1e-7 * t_max)
     else:  # a linear gap: interpolation, secant and cone stepping land on the root
@@ -78,6 +90,8 @@ def test_normal_incidence(name):
     s = 0.08
     hits = rk.trace(name, field, uv, [0.0, 0.0, 1.0], scale=s)
     expected = s * field.sample(uv)
+    if name == "cone":  # its map holds the heights in 16 bits
+        expected = s * rk.HeightField(quantize(field.heights, "unorm16")).sample(uv)
     if name == "steep":
         assert np.all(hits.t <= expected + 1e-12) and np.all(expected - hits.t < s / 8)
     elif name == "relief":

@@ -1,127 +1,195 @@
-// `iterative_robust`: the paper's update (formulas (4)–(5)) made safe, reliefkit's own method
-// (reliefkit.methods.iterative_robust, mirrored step for step):
-//  1. start at the top of the relief volume (H = 1), so the first crossing met is the visible
-//     one;
-//  2. descend with the paper's update P += γ·d·w, H += γ·d·V.z, the gain bounded by the relaxed
-//     cone map, γ = c/(c·V.z + s·sin θ) (the relaxed cone step; Kaneko's 1/V.z where the cone
-//     is wide); where the cone step shrinks below `walk_below` texels (relief at texel scale,
-//     a grazed ridge) it hands over to the min–max pyramid walk of `exact` from that point;
-//  3. once under the surface, refine in the bracket with the secant gain (regula falsi with the
-//     Illinois rule, and a bisection whenever a step did not halve the bracket), stopping at
-//     |d| < threshold or a bracket under `tolerance` texels.
-// The cone map it reads is the relaxed cone map (each texel keeps the narrowest cone of its
-// 3×3 neighbourhood), packed with the heights into one RG texture.
-// (h, c) is one RG texture read, one fetch.
+// `iterative_robust`: the paper's update (formulas (4)–(5)) made safe and cheap, reliefkit's own
+// method (reliefkit.methods.iterative_robust, mirrored step for step):
+//  1. a ray that crosses at most 2·budget texels takes Kaneko's step from its middle (one fetch);
+//  2. otherwise it starts at the top of the relief volume (H = 1): the first crossing met is the
+//     visible one;
+//  3. every step is the paper's update P += γ·d·w, H += γ·d·V.z; the conservative cone read with
+//     the height (no relief inside it) gives γ_c = c/(c·V.z + s·sin θ), the step to the cone's
+//     boundary (Kaneko's 1/V.z where the cone is wide);
+//  4. the step taken is `overrelax` cone steps, and at least `budget` texels along the ray; the
+//     part past the cone's boundary is covered by the landing point's cone when
+//     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to RK_SOLVE_CELLS cells) or the
+//     ray goes back to the boundary and takes a plain cone step;
+//  5. once under the surface, the secant gain in the bracket (regula falsi, Illinois rule) until
+//     the bracket spans 2·budget texels or the last correction was under budget/2 texels.
+// rk_cone_map: RG, R = height, G = g = c/(1 + c) of the conservative cone ratio c (1: no relief
+// rises anywhere), 16-bit unorm, G rounded down; (h, g) is one read, one fetch. The exact cell
+// solve reads the same heights (R) with texelFetch, one patch read per cell.
+#define RK_CELL_TEXTURE rk_cone_map
 #include "include/ray.glsl"
 #include "include/conemap.glsl"
-#include "include/walk.glsl"
+#include "include/cells.glsl"
 
-RkHit rk_iterative_robust(RkRay ray, int max_steps, int refine_steps, float threshold,
-                          float walk_below, float tolerance) {
+const int RK_SOLVE_CELLS = 2;
+const float RK_WIDE = 3.0e38;
+
+// height and conservative cone ratio at p (one fetch)
+vec2 rk_height_ratio(vec2 p) {
+    vec2 hg = rk_height_cone(p);
+    return vec2(hg.x, hg.y < 1.0 ? hg.y / (1.0 - hg.y) : RK_WIDE);
+}
+
+// the largest root on [t_lo, t_hi], solving each cell the segment crosses (one fetch each)
+bool rk_solve_segment(RkRay ray, float t_hi, float t_lo, int max_cells, out float t) {
+    bool wrap = u_wrap != 0;
+    ivec2 size = textureSize(RK_CELL_TEXTURE, 0);
+    int sx = rk_axis_step(ray.V.x, size.x, ray.t_max);
+    int sy = rk_axis_step(ray.V.y, size.y, ray.t_max);
+    int cj = rk_locate(t_hi, sx, size.x, wrap, ray.p0.x, ray.V.x);
+    int ci = rk_locate(t_hi, sy, size.y, wrap, ray.p0.y, ray.V.y);
+    t = t_hi;
+    for (int cells = 0; cells < max_cells; ++cells) {
+        float ex = rk_exit_t(cj, sx, size.x, wrap, ray.p0.x, ray.V.x);
+        float ey = rk_exit_t(ci, sy, size.y, wrap, ray.p0.y, ray.V.y);
+        float lo = min(max(max(ex, ey), t_lo), t_hi);
+        float root;
+        if (rk_solve_cell(ray, wrap, size, ci, cj, lo, t_hi, root)) {
+            t = root;
+            return true;
+        }
+        if (lo <= t_lo) {
+            t = t_lo;
+            return false;
+        }
+        if (ex >= lo) {
+            cj += sx;
+        }
+        if (ey >= lo) {
+            ci += sy;
+        }
+        t_hi = lo;
+        t = t_hi;
+    }
+    return false;
+}
+
+RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_steps,
+                          int refine_steps, float threshold) {
     int before = rk_fetches;
     float s = ray.s;
     float a = ray.V.z;
     float b = s * length(ray.V.xy);  // s·sin θ
     vec2 w = s * ray.V.xy;
     float t_max = ray.t_max;
-    float texels_per_t = length(ray.V.xy * vec2(textureSize(rk_height_map, 0)));
-    // bracket width below which refining is pointless (t units)
-    float t_tol = texels_per_t > 0.0 ? tolerance / texels_per_t : 0.0;
-    // a cone step shorter than `walk_below` texels hands the ray over (in units of γ·d)
-    float step_floor = texels_per_t > 0.0 ? walk_below / (s * texels_per_t) : -1.0;
-    // 1. start at the top of the relief volume: H = 1, t = t_max
+    float r = b / a;  // uv travel per unit of ray height H
+    float per_t = length(ray.V.xy * vec2(textureSize(rk_cone_map, 0)));  // texels per unit t
+    float per_h = per_t * t_max;
+    if (per_h <= 2.0 * budget) {
+        // 1. any point of this ray is within budget of the hit; Kaneko's step from its middle
+        float h = rk_height_ratio(ray.p0 + 0.5 * t_max * ray.V.xy).x;
+        return rk_hit(s * h / a, rk_fetches - before, true);
+    }
+    float floor_h = budget / per_h;  // the shortest step, budget texels along the ray
+    // 2. the top of the relief volume
     float ray_h = 1.0;
     vec2 P = ray.p0 + t_max * ray.V.xy;
-    float ray_h_a = 1.0;
-    float d_a = -1.0;
-    bool done = false;
+    vec2 hc = rk_height_ratio(P);
+    float d = hc.x - ray_h;
+    float t = t_max;
+    bool done = d >= 0.0;  // the top is on the surface (h = 1)
     bool bracket = false;
-    bool stalled = false;
-    float d = 0.0;
-    // 2. relaxed-cone-bounded descent with the paper's update
-    for (int i = 0; i < max_steps; ++i) {
-        vec2 hc = rk_height_cone(P);
-        d = hc.x - ray_h;
-        if (d >= 0.0) {
-            bracket = true;
-            break;
-        }
+    bool plain = false;
+    float t_a = t_max;
+    float d_a = d;
+    float top_a = t_max;  // the bracket's upper end, tightened to the last cone's boundary
+    while (!done && rk_fetches - before < max_steps) {
         if (-d < threshold) {
             done = true;
             break;
         }
-        float step = hc.y / (hc.y * a + b) * d;  // the gain γ times d
-        if (-step < step_floor) {
-            stalled = true;
+        float gap = -d;
+        // 3. the conservative cone step, and 4. the step taken
+        float gain_c = hc.y < RK_WIDE ? hc.y / (hc.y * a + b) : 1.0 / a;
+        float drop_c = gain_c * gap * a;
+        float drop = max((plain ? 1.0 : overrelax) * drop_c, floor_h);
+        plain = false;
+        float gain = drop / (gap * a);
+        t_a = t;
+        d_a = d;
+        top_a = s * (ray_h - drop_c) / a;
+        vec2 P_a = P;
+        float h_a = ray_h;
+        P += gain * d * w;          // the paper's update, formula (4)
+        ray_h += gain * d * a;      // formula (5)
+        if (ray_h <= 0.0) {
+            ray_h = 0.0;
+            P = ray.p0;
+        }
+        hc = rk_height_ratio(P);
+        d = hc.x - ray_h;
+        t = s * ray_h / a;  // (5) keeps t·V.z = s·H, as in `iterative`
+        if (d >= 0.0) {
+            bracket = true;
             break;
         }
-        ray_h_a = ray_h;
-        d_a = d;
-        P += step * w;        // the paper's update, formula (4)
-        ray_h += step * a;    // formula (5)
+        float cover = (h_a - drop_c) - ray_h;  // the part of the step the first cone missed
+        if (cover <= 0.0 || hc.y * (-d + cover) > cover * r) {
+            continue;
+        }
+        if (cover * per_h <= float(RK_SOLVE_CELLS)) {
+            float root;
+            if (rk_solve_segment(ray, top_a, t, RK_SOLVE_CELLS + 2, root)) {
+                t = root;
+                done = true;
+            }
+            continue;
+        }
+        // too long to solve: back to the cone's boundary, a plain cone step from there
+        ray_h = h_a - drop_c;
+        P = P_a - gain_c * gap * w;
+        hc = rk_height_ratio(P);
+        d = hc.x - ray_h;
+        t = s * ray_h / a;
+        plain = true;
+        if (d >= 0.0) {  // touching the surface at the cone's boundary
+            done = true;
+        }
     }
-    // (5) keeps t·V.z = s·H, so t is recovered from the ray height, as in `iterative`
-    float t = s * ray_h / a;
-    float t_a = s * ray_h_a / a;
-    if (stalled) {
-        // cones this narrow mean relief at texel scale (or a grazed ridge): from this point,
-        // above the surface, the min–max pyramid walk finds the first crossing
-        int walked;
-        t = rk_walk(ray, true, t, min(1, textureSize(rk_pyramid, 0).z - 1), walked, done);
-    } else if (bracket) {
-        // 3. the same update with the secant gain inside [t_b, t_a]; Illinois halving, and a
-        // bisection whenever the last step did not halve the bracket (walls, kinks)
+    if (bracket) {
+        // 5. the secant gain inside [t_b, t_a]; the root lies below the cone's boundary
         float t_b = t;
         float d_b = d;
         int side = 0;
-        float width = t_a - t_b;
-        bool bisect = false;
+        float estimate = t_b + (t_a - t_b) * d_b / (d_b - d_a);
         if (d_b < threshold) {
+            estimate = t_b;
             done = true;
         }
         for (int i = 0; i < refine_steps; ++i) {
-            if (done || t_a - t_b <= t_tol) {
+            if (done || (min(t_a, top_a) - t_b) * per_t <= 2.0 * budget) {
                 done = true;
                 break;
             }
-            if (bisect) {
-                t = 0.5 * (t_a + t_b);
-                side = 0;
-            } else {
-                float gain = (t_a - t_b) / (s * (d_b - d_a));
-                t = t_b + s * gain * d_b;
-            }
-            P = ray.p0 + t * ray.V.xy;
-            d = rk_height_cone(P).x - t * a / s;
+            float t_s = estimate;
+            d = rk_height_ratio(ray.p0 + t_s * ray.V.xy).x - t_s * a / s;
             if (abs(d) < threshold) {
+                estimate = t_s;
                 done = true;
                 break;
             }
-            if (d >= 0.0) {  // still under: the new point is the lower end
-                t_b = t;
+            if (d >= 0.0) {  // under: the new lower end
+                t_b = t_s;
                 d_b = d;
                 if (side == 1) {
                     d_a *= 0.5;
                 }
                 side = 1;
             } else {
-                t_a = t;
+                t_a = t_s;
                 d_a = d;
+                top_a = t_s;
                 if (side == -1) {
                     d_b *= 0.5;
                 }
                 side = -1;
             }
-            bisect = t_a - t_b > 0.5 * width;
-            width = t_a - t_b;
-        }
-        if (!(abs(d) < threshold)) {
-            // the secant point of the last bracket (no further fetch)
-            t = t_b + (t_a - t_b) * d_b / (d_b - d_a);
-            if (t_a - t_b <= t_tol) {
+            estimate = t_b + (t_a - t_b) * d_b / (d_b - d_a);
+            if (abs(estimate - t_s) * per_t <= 0.5 * budget) {
                 done = true;
+                break;
             }
         }
+        t = clamp(estimate, t_b, min(t_a, top_a));
     }
     // one loop step per fetch, as the CPU kernel counts them
     return rk_hit(clamp(t, 0.0, t_max), rk_fetches - before, done);

@@ -4,7 +4,7 @@
 // above until it leaves the node is skipped (one level up when the next node has another
 // parent); otherwise the ray comes down to the max and goes one level down; at level 0 the
 // cell's bilinear patch is read (one fetch, four texelFetch) and its quadratic solved exactly
-// (rk_solve_cell of include/walk.glsl). `max_iterations` caps the steps (node and patch reads,
+// (rk_solve_cell of include/cells.glsl). `max_iterations` caps the steps (node and patch reads,
 // one fetch each). The reference plane is ignored.
 #include "include/ray.glsl"
 #include "include/maxmip.glsl"

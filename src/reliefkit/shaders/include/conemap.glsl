@@ -1,6 +1,6 @@
-// The relaxed cone map (reliefkit.materials.conemap): an RG texture, R = height h, G = cone
-// ratio c (horizontal texture units per unit of normalised height), as in the published
-// shader; one read of both channels is one fetch (DESIGN §2).
+// A cone map (reliefkit.materials.conemap) as `reliefkit bake` writes it: an RG texture, R =
+// height h (always height, also where the height map itself is a depth map), G = the cone
+// ratio as the method encodes it; one read of both channels is one fetch (DESIGN §2).
 #include "include/sampling.glsl"
 
 uniform sampler2D rk_cone_map;
@@ -11,9 +11,6 @@ vec2 rk_height_cone(vec2 p) {
     vec2 hc = textureLod(rk_cone_map, p, 0.0).rg;
 #else
     vec2 hc = textureGrad(rk_cone_map, p, rk_grad_x, rk_grad_y).rg;
-#endif
-#ifdef RK_DEPTH_MAP
-    hc.x = 1.0 - hc.x;  // a depth map's red channel, read as height
 #endif
     return hc;
 }

@@ -4,8 +4,8 @@
 // level k has GL's size max(1, n >> k) and holds the max over 2×2 texels of level k − 1, the
 // odd last row/column folded into the last one. Values are rounded up to 16-bit codes, so a
 // node is never below the field in its footprint. Cells are unwrapped integers, indexed by
-// hand (u_wrap) as the walk of include/walk.glsl indexes them; each node read is one fetch.
-#include "include/walk.glsl"
+// hand (u_wrap) as the cell solve of include/cells.glsl indexes them; each node read is one fetch.
+#include "include/cells.glsl"
 
 uniform sampler2D rk_max_mip;
 

@@ -1,0 +1,202 @@
+// Cells of the bilinear height field (reliefkit.methods._walk, mirrored in float32): in shifted
+// texel coordinates x = u·W − 0.5, y = v·H − 0.5 the field is one bilinear patch per integer
+// cell; along the ray both are linear in t, so inside a cell f(t) = s·h(P(t)) − t·V.z is a
+// quadratic, solved for its largest root (split at the extremum into monotone pieces;
+// cancellation-free closed form, then safeguarded Newton steps). One fetch per patch read (the
+// 4 texels of a cell, read with texelFetch: their exact values) from RK_CELL_TEXTURE's red
+// channel (the height map unless a method defines another texture holding the heights).
+#include "include/ray.glsl"
+#include "include/sampling.glsl"
+
+#ifndef RK_CELL_TEXTURE
+#define RK_CELL_TEXTURE rk_height_map
+#endif
+
+uniform int u_wrap;                 // 1: the field tiles (REPEAT), 0: it clamps to the edge
+
+const float RK_STATIONARY_CELLS = 1e-9;
+
+int rk_texel_index(int i, int n, bool wrap) {
+    if (wrap) {
+        int m = i % n;
+        return m < 0 ? m + n : m;
+    }
+    return clamp(i, 0, n - 1);
+}
+
+int rk_axis_step(float velocity, int n, float t_max) {
+    if (abs(velocity) * float(n) * t_max < RK_STATIONARY_CELLS) {
+        return 0;
+    }
+    return velocity > 0.0 ? -1 : 1;
+}
+
+float rk_boundary_t(int b, int n, float p0, float velocity) {
+    return ((float(b) + 0.5) / float(n) - p0) / velocity;
+}
+
+// the t at which the ray, going down, leaves cell c along this axis (−1: never); on a clamped
+// field cells −1 and n − 1 reach to infinity
+float rk_exit_t(int c, int step, int n, bool wrap, float p0, float velocity) {
+    if (step == 0) {
+        return -1.0;
+    }
+    if (step > 0) {
+        if (!wrap && c >= n - 1) {
+            return -1.0;
+        }
+        return rk_boundary_t(c + 1, n, p0, velocity);
+    }
+    if (!wrap && c <= -1) {
+        return -1.0;
+    }
+    return rk_boundary_t(c, n, p0, velocity);
+}
+
+float rk_entry_t(int c, int step, int n, bool wrap, float p0, float velocity) {
+    if (step == 0) {
+        return 3.0e38;
+    }
+    if (step > 0) {
+        if (!wrap && c <= -1) {
+            return 3.0e38;
+        }
+        return rk_boundary_t(c, n, p0, velocity);
+    }
+    if (!wrap && c >= n - 1) {
+        return 3.0e38;
+    }
+    return rk_boundary_t(c + 1, n, p0, velocity);
+}
+
+int rk_clamp_cell(int c, int n, bool wrap) {
+    return wrap ? c : clamp(c, -1, n - 1);
+}
+
+// the cell the ray occupies just below t, decided by the same boundary formula as rk_exit_t
+int rk_locate(float t, int step, int n, bool wrap, float p0, float velocity) {
+    int c = rk_clamp_cell(int(floor((p0 + t * velocity) * float(n) - 0.5)), n, wrap);
+    if (step == 0) {
+        return c;
+    }
+    // bounded: float32 rounding moves the first guess by a cell or two at most
+    for (int k = 0; k < 8 && rk_exit_t(c, step, n, wrap, p0, velocity) >= t; ++k) {
+        c += step;
+    }
+    for (int k = 0; k < 8 && rk_entry_t(c, step, n, wrap, p0, velocity) < t; ++k) {
+        c -= step;
+    }
+    return c;
+}
+
+float rk_poly(float c0, float c1, float c2, float tau) {
+    return c0 + tau * (c1 + tau * c2);
+}
+
+// the root of c0 + c1·τ + c2·τ² on [lo, hi] where it is monotone, f(lo) >= 0 > f(hi)
+float rk_root_in(float lo, float hi, float c0, float c1, float c2) {
+    float r;
+    if (c2 == 0.0) {
+        r = -c0 / c1;
+    } else {
+        float disc = max(c1 * c1 - 4.0 * c0 * c2, 0.0);
+        // both roots without cancellation: q = −(c1 + sign(c1)·√D)/2, roots q/c2 and c0/q
+        float q = -0.5 * (c1 + (c1 >= 0.0 ? sqrt(disc) : -sqrt(disc)));
+        r = 0.5 * (lo + hi);
+        float best = 3.0e38;
+        float r1 = q / c2;
+        float d1 = max(max(lo - r1, r1 - hi), 0.0);
+        if (d1 < best) {
+            best = d1;
+            r = r1;
+        }
+        if (q != 0.0) {
+            float r2 = c0 / q;
+            float d2 = max(max(lo - r2, r2 - hi), 0.0);
+            if (d2 < best) {
+                r = r2;
+            }
+        }
+    }
+    if (!(r >= lo)) {  // also catches NaN
+        r = lo;
+    }
+    if (r > hi) {
+        r = hi;
+    }
+    // polish against the bracket: a Newton step that would leave it is a bisection instead
+    for (int k = 0; k < 6; ++k) {
+        float fr = rk_poly(c0, c1, c2, r);
+        if (fr >= 0.0) {
+            lo = r;
+        } else {
+            hi = r;
+        }
+        float slope = c1 + 2.0 * c2 * r;
+        float nxt = slope != 0.0 ? r - fr / slope : 0.5 * (lo + hi);
+        if (!(lo <= nxt && nxt <= hi)) {
+            nxt = 0.5 * (lo + hi);
+        }
+        if (nxt == r) {
+            break;
+        }
+        r = nxt;
+    }
+    return r;
+}
+
+float rk_texel(int i, int j) {
+    return texelFetch(RK_CELL_TEXTURE, ivec2(j, i), 0).r;
+}
+
+// largest root of f on [t_lo, t_hi] inside cell (ci, cj): found, and t (t_lo when not found)
+bool rk_solve_cell(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo, float t_hi,
+                   out float t) {
+    int rows = size.y;
+    int cols = size.x;
+    RK_COUNT_FETCH;  // one bilinear patch read
+    int i0 = rk_texel_index(ci, rows, wrap);
+    int i1 = rk_texel_index(ci + 1, rows, wrap);
+    int j0 = rk_texel_index(cj, cols, wrap);
+    int j1 = rk_texel_index(cj + 1, cols, wrap);
+    float h00 = rk_texel(i0, j0);
+    float h01 = rk_texel(i0, j1);
+    float h10 = rk_texel(i1, j0);
+    float h11 = rk_texel(i1, j1);
+    float s = ray.s;
+    vec3 V = ray.V;
+    // local coordinates in the cell at t_hi, and their rates: fx = px + bx·τ, τ = t − t_hi
+    float px = (ray.p0.x + t_hi * V.x) * float(cols) - 0.5 - float(cj);
+    float py = (ray.p0.y + t_hi * V.y) * float(rows) - 0.5 - float(ci);
+    float bx = V.x * float(cols);
+    float by = V.y * float(rows);
+    float a = h01 - h00;
+    float b = h10 - h00;
+    float c = h00 - h01 - h10 + h11;
+    float c0 = s * (h00 + a * px + b * py + c * px * py) - t_hi * V.z;
+    float c1 = s * (a * bx + b * by + c * (px * by + py * bx)) - V.z;
+    float c2 = s * c * bx * by;
+    t = t_lo;
+    if (c0 >= 0.0) {
+        t = t_hi;
+        return true;
+    }
+    float lo = t_lo - t_hi;
+    float hi = 0.0;
+    // split at the extremum: the upper monotone piece first (larger t is nearer the eye)
+    if (c2 != 0.0) {
+        float star = -c1 / (2.0 * c2);
+        if (lo < star && star < hi) {
+            if (rk_poly(c0, c1, c2, star) >= 0.0) {
+                t = t_hi + rk_root_in(star, hi, c0, c1, c2);
+                return true;
+            }
+            hi = star;
+        }
+    }
+    if (rk_poly(c0, c1, c2, lo) >= 0.0) {
+        t = t_hi + rk_root_in(lo, hi, c0, c1, c2);
+        return true;
+    }
+    return false;
+}
