@@ -175,3 +175,19 @@ def test_bad_input():
         conemap.cone_map(field, "wide")
     with pytest.raises(ValueError, match="HeightField"):
         conemap.build_cone_map(np.zeros((4, 4)))
+
+
+def test_packed_map_equals_the_quantised_channels(maps):
+    cones, _ = maps["rough", "conservative"]
+    heights = np.random.default_rng(5).random(cones.shape)
+    packed = conemap.pack_rg16(heights, cones)
+    assert packed.dtype == np.float32 and packed.shape == (*cones.shape, 2)
+    assert np.array_equal(packed[..., 0], quantize(heights, "unorm16"))
+    assert np.array_equal(packed[..., 1],
+                          quantize(conemap.encode_ratio(cones), "unorm16", "down"))
+    relaxed, _ = maps["rough", "relaxed"]
+    plain = conemap.pack_rg16(heights, relaxed, encode=False)
+    assert np.array_equal(plain[..., 1], quantize(relaxed / conemap.RELAXED_MAX_RATIO,
+                                                  "unorm16", "down"))
+    with pytest.raises(ValueError, match="shape"):
+        conemap.pack_rg16(heights, cones[:-1])

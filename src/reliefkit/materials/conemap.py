@@ -104,29 +104,61 @@ def _is_ridge(heights, wrap, i, j, di, dj):
     return True
 
 
+def _near_offsets(radius: int, du: float, dv: float):
+    """Offsets (di, dj) ≠ 0 within Chebyshev ``radius``, nearest first, with their lengths."""
+    di, dj = np.meshgrid(np.arange(-radius, radius + 1), np.arange(-radius, radius + 1),
+                         indexing="ij")
+    keep = (di != 0) | (dj != 0)
+    di, dj = di[keep], dj[keep]
+    dist = np.hypot(di * dv, dj * du)
+    order = np.argsort(dist, kind="stable")
+    return (np.ascontiguousarray(di[order], dtype=np.int64),
+            np.ascontiguousarray(dj[order], dtype=np.int64),
+            np.ascontiguousarray(dist[order], dtype=np.float64))
+
+
 @kernel
-def _near(heights, wrap, radius, du, dv, relaxed, row0, out):
-    """Cones from every texel within ``radius`` of each texel of rows ``row0…``."""
+def _near(heights, wrap, radius, di, dj, dist, h_max, relaxed, out):
+    """Cones from every texel within ``radius`` (Chebyshev) of each texel, nearest first."""
     rows, cols = heights.shape
-    for q in prange(out.shape[0] * cols):
-        i = row0 + q // cols
-        j = q - (q // cols) * cols
-        h_p = np.float64(heights[i, j])
-        best = out[i - row0, j]
-        for di in range(-radius, radius + 1):
-            for dj in range(-radius, radius + 1):
-                if di == 0 and dj == 0:
+    for i in prange(rows):
+        inner_i = radius <= i < rows - radius
+        for j in range(cols):
+            h_p = np.float64(heights[i, j])
+            best = out[i, j]
+            reach = h_max - h_p
+            inner = inner_i and radius <= j < cols - radius
+            for o in range(di.shape[0]):
+                if dist[o] >= best * reach:
+                    break  # farther texels can narrow the cone only by rising above the field
+                if inner:
+                    qi = i + di[o]
+                    qj = j + dj[o]
+                else:
+                    qi = _index(i + di[o], rows, wrap)
+                    qj = _index(j + dj[o], cols, wrap)
+                rise = np.float64(heights[qi, qj]) - h_p
+                if rise <= 0.0 or dist[o] >= best * rise:
                     continue
-                rise = np.float64(heights[_index(i + di, rows, wrap),
-                                          _index(j + dj, cols, wrap)]) - h_p
-                if rise <= 0.0:
-                    continue
-                dist = math.hypot(di * dv, dj * du)
-                if dist >= best * rise:
-                    continue
-                if not relaxed or _is_ridge(heights, wrap, i, j, di, dj):
-                    best = dist / rise
-        out[i - row0, j] = best
+                if not relaxed or _is_ridge(heights, wrap, i, j, di[o], dj[o]):
+                    best = dist[o] / rise
+            out[i, j] = best
+
+
+@kernel
+def _min3(src, wrap, dst):
+    """``dst`` = the minimum of ``src`` over each texel's 3×3 neighbourhood (one pass each way)."""
+    rows, cols = src.shape
+    tmp = np.empty_like(src)
+    for i in prange(rows):
+        a = _index(i - 1, rows, wrap)
+        b = _index(i + 1, rows, wrap)
+        for j in range(cols):
+            tmp[i, j] = min(src[a, j], src[i, j], src[b, j])
+    for i in prange(rows):
+        for j in range(cols):
+            dst[i, j] = min(tmp[i, _index(j - 1, cols, wrap)], tmp[i, j],
+                            tmp[i, _index(j + 1, cols, wrap)])
 
 
 @kernel
@@ -163,8 +195,7 @@ def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
     cap = RELAXED_MAX_RATIO if kind == "relaxed" else math.inf
     out = np.full((rows, cols), cap, dtype=np.float64)
     levels = max(1, math.ceil(math.log2(max(rows, cols) + 1)))
-    band = max(1, min(rows, (1 << 15) // cols))
-    with LazyProgress(f"{kind} cone map", levels + rows, enabled=progress) as bar:
+    with LazyProgress(f"{kind} cone map", levels + 2, enabled=progress) as bar:
         square = heights.copy()  # max over the square of half-width r around each texel
         tmp = np.empty_like(square)
         grown = np.empty_like(square)
@@ -177,12 +208,14 @@ def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
             square, grown = grown, square
             r = 2 * r + 1
             bar.advance()
-        for row0 in range(0, rows, band):
-            chunk = out[row0:row0 + band]
-            _near(heights, wrap, NEAR_RADIUS, du, dv, kind == "relaxed", row0, chunk)
-            bar.advance(chunk.shape[0])
-    return ndimage.minimum_filter(out, size=3, mode="wrap" if wrap else "nearest").astype(
-        np.float32)
+        di, dj, dist_near = _near_offsets(NEAR_RADIUS, du, dv)
+        _near(heights, wrap, NEAR_RADIUS, di, dj, dist_near, float(heights.max()),
+              kind == "relaxed", out)
+        bar.advance()
+        cones = np.empty((rows, cols), dtype=np.float64)
+        _min3(out, wrap, cones)
+        bar.advance()
+    return cones.astype(np.float32)
 
 
 def _check_kind(kind: str) -> None:
@@ -252,6 +285,7 @@ def cone_map_brute(field: HeightField, kind: Kind = "conservative") -> np.ndarra
     out = np.empty(field.shape, dtype=np.float64)
     cap = RELAXED_MAX_RATIO if kind == "relaxed" else math.inf
     _brute(heights, field.wrap, kind == "relaxed", cap, out)
+    # the 3×3 minimum by an independent implementation
     return ndimage.minimum_filter(out, size=3, mode="wrap" if field.wrap else "nearest").astype(
         np.float32)
 
@@ -332,3 +366,42 @@ def decode_ratio(g: np.ndarray) -> np.ndarray:
     g = np.asarray(g, dtype=np.float64)
     with np.errstate(divide="ignore"):
         return np.where(g >= 1.0, np.inf, g / (1.0 - g))
+
+
+@kernel
+def _pack(heights, cones, encode, cap, out):
+    rows, cols = heights.shape
+    top = 65535.0
+    for i in prange(rows):
+        for j in range(cols):
+            out[i, j, 0] = np.float32(math.floor(np.float64(heights[i, j]) * top + 0.5) / top)
+            c = np.float64(cones[i, j])
+            if encode:
+                g = 1.0 if c == math.inf else c / (1.0 + c)
+            else:
+                g = min(c / cap, 1.0)
+            code = math.floor(g * top)
+            value = np.float32(code / top)
+            if np.float64(value) > g:  # float32 rounding crossed g: one code lower
+                value = np.float32((code - 1.0) / top)
+            out[i, j, 1] = value
+
+
+def pack_rg16(heights: np.ndarray, cones: np.ndarray, *, encode: bool = True) -> np.ndarray:
+    """Heights and cone ratios as the RG16 map a shader reads, values exactly on 16-bit codes.
+
+    R: the height rounded to the nearest code; G: the cone rounded down (never wider), as
+    ``g = c/(1 + c)`` (``encode``, :func:`encode_ratio`) or as ``c / RELAXED_MAX_RATIO``. The same
+    values as :func:`reliefkit.materials.maps.quantize` gives, in one parallel pass.
+
+    Returns
+    -------
+    (H, W, 2) float32
+    """
+    heights = np.ascontiguousarray(heights)
+    cones = np.ascontiguousarray(cones)
+    if heights.shape != cones.shape or heights.ndim != 2:
+        raise ValueError(f"heights {heights.shape} and cones {cones.shape} must be one 2-D shape")
+    out = np.empty((*heights.shape, 2), dtype=np.float32)
+    _pack(heights, cones, encode, RELAXED_MAX_RATIO, out)
+    return out

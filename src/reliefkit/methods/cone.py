@@ -30,8 +30,8 @@ import math
 import numpy as np
 
 from .._numba import device, kernel, prange
-from ..materials.conemap import RELAXED_MAX_RATIO, cone_map
-from ..materials.maps import TextureMap, quantize
+from ..materials.conemap import cone_map, pack_rg16
+from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
 from ..materials.sampling import bilinear_rg
 from ._march import search_columns
@@ -93,9 +93,7 @@ def _prepare(field, *, cone_steps, binary_steps):
     cones, built = cone_map(field, "relaxed")
     # as the published map ships: the height and the cone ratio (≤ 1) in unorm channels, here
     # 16-bit; the ratio rounded down, so a cone is never wider than built
-    texture = np.stack([quantize(field.heights, "unorm16"),
-                        quantize(cones / RELAXED_MAX_RATIO, "unorm16", "down")], axis=-1)
-    texture = np.ascontiguousarray(texture, dtype=np.float32)
+    texture = pack_rg16(field.heights, cones, encode=False)
     return texture, Precompute("relaxed cone map", built.seconds, int(texture.size * 2),
                                built.cached)
 

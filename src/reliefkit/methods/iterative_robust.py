@@ -70,7 +70,7 @@ import numpy as np
 
 from .._numba import device, kernel, prange
 from ..materials import conemap
-from ..materials.maps import TextureMap, quantize
+from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
 from ..materials.sampling import bilinear_rg
 from ._walk import solve_segment
@@ -237,9 +237,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
 def _prepare(field, **params):
     cones, built = conemap.cone_map(field, "conservative")
     # height and encoded cone in 16-bit channels, as shipped; the cone rounded down (narrower)
-    texture = np.stack([quantize(field.heights, "unorm16"),
-                        quantize(conemap.encode_ratio(cones), "unorm16", "down")], axis=-1)
-    texture = np.ascontiguousarray(texture, dtype=np.float32)
+    texture = conemap.pack_rg16(field.heights, cones)
     # the exact cell solve reads the same 16-bit heights as the R channel
     heights = np.ascontiguousarray(texture[..., 0])
     report = Precompute("conservative cone map", built.seconds, int(texture.size * 2),
