@@ -14,6 +14,8 @@ import subprocess
 from functools import cache
 from pathlib import Path
 
+import pytest
+
 from reliefkit.shaders.export import TARGETS, to_ascii, tools
 
 GLSL_MAIN = {
@@ -116,6 +118,11 @@ def validate_wgsl(text: str, method: str) -> None:
 
 
 TARGET_CHECKS = ("glsl330", "gles300", "hlsl", "msl", "wgsl")
+
+
+def by_target(targets=TARGET_CHECKS) -> list:
+    """``targets`` as parameters, each target's tests on one xdist worker (one translation each)."""
+    return [pytest.param(t, marks=pytest.mark.xdist_group(f"export-{t}")) for t in targets]
 
 
 def compile_export(text: str, method: str, target: str, folder: Path) -> None:

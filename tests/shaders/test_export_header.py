@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from shader_compilers import TARGET_CHECKS, exported, written
+from shader_compilers import by_target, exported, written
 
 import reliefkit as rk
 from reliefkit.render import gl
@@ -33,7 +33,7 @@ def _comment(text: str) -> str:
     return "".join(line for line in text.splitlines(keepends=True) if line.startswith("//"))
 
 
-@pytest.mark.parametrize("target", TARGET_CHECKS)
+@pytest.mark.parametrize("target", by_target())
 @pytest.mark.parametrize("method", METHODS)
 def test_header_states_conventions_and_defaults(method, target):
     text = exported(method, target)
@@ -49,7 +49,7 @@ def test_header_states_conventions_and_defaults(method, target):
     assert "struct RkRay {" in head and "struct RkHit {" in head
 
 
-@pytest.mark.parametrize("target", TARGET_CHECKS)
+@pytest.mark.parametrize("target", by_target())
 @pytest.mark.parametrize("method", METHODS)
 def test_every_texture_and_uniform_is_documented(method, target):
     text = exported(method, target)
@@ -77,7 +77,7 @@ def test_every_texture_is_described(method):
             assert re.search(r"\b(unorm|FLOAT|R32F|RG32F)\b", text)  # its format is stated
 
 
-@pytest.mark.parametrize("target", TARGET_CHECKS)
+@pytest.mark.parametrize("target", by_target())
 @pytest.mark.parametrize("method", METHODS)
 def test_export_is_ascii_with_nothing_replaced(method, target):
     """Every non-ASCII character is spelled out, none turned into '?'."""
@@ -87,7 +87,7 @@ def test_export_is_ascii_with_nothing_replaced(method, target):
     assert text.count("?") == raw.count("?")
 
 
-@pytest.mark.parametrize("target", TARGET_CHECKS)
+@pytest.mark.parametrize("target", by_target())
 def test_export_is_the_writers_text_in_ascii(target):
     assert export("secant", target) == exported("secant", target)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 
 import pytest
-from shader_compilers import TARGET_CHECKS, compile_export, exported
+from shader_compilers import TARGET_CHECKS, by_target, compile_export, exported
 
 from reliefkit.render import gl
 from reliefkit.shaders.export import TARGETS
@@ -23,20 +23,20 @@ def test_every_builtin_target_has_a_compiler_check():
     assert set(builtin) <= set(TARGETS) and set(TARGET_CHECKS) == set(builtin)
 
 
-@pytest.mark.parametrize("target", TARGET_CHECKS)
+@pytest.mark.parametrize("target", by_target())
 @pytest.mark.parametrize("method", METHODS)
 def test_export_compiles(method, target, tmp_path):
     compile_export(exported(method, target), method, target, tmp_path)
 
 
-@pytest.mark.parametrize("target", TARGET_CHECKS)
+@pytest.mark.parametrize("target", by_target())
 def test_depth_map_export_compiles(target, tmp_path):
     text = exported("pom", target, depth_map=True)
     assert "Depth map: the red channel of rk_height_map holds depth" in text
     compile_export(text, "pom", target, tmp_path)
 
 
-@pytest.mark.parametrize("target", ["hlsl", "msl", "wgsl"])
+@pytest.mark.parametrize("target", by_target(("hlsl", "msl", "wgsl")))
 @pytest.mark.parametrize("method", METHODS)
 def test_translation_keeps_no_entry_point(method, target):
     code = re.sub(r"//[^\n]*", "", exported(method, target))
@@ -45,6 +45,7 @@ def test_translation_keeps_no_entry_point(method, target):
     assert not re.search(r"@fragment|SV_Target|\[\[stage_in\]\]", code)
 
 
+@pytest.mark.xdist_group("export-hlsl")
 @pytest.mark.parametrize("method", METHODS)
 def test_hlsl_declares_textures_as_texture_and_sampler_state(method):
     text = exported(method, "hlsl")
@@ -57,6 +58,7 @@ def test_hlsl_declares_textures_as_texture_and_sampler_state(method):
     assert set(textures) <= set(glsl_samplers)
 
 
+@pytest.mark.xdist_group("export-hlsl")
 def test_hlsl_resource_declarations_can_be_left_to_the_engine(tmp_path):
     """With RK_NO_RESOURCE_DECLARATIONS the engine declares the textures under the same names."""
     from shader_compilers import compile_hlsl
@@ -71,6 +73,7 @@ def test_hlsl_resource_declarations_can_be_left_to_the_engine(tmp_path):
     compile_hlsl(own + text, "exact", tmp_path)
 
 
+@pytest.mark.xdist_group("export-wgsl")
 def test_wgsl_textures_are_bound_in_group_0_once_each():
     for method in METHODS:
         text = exported(method, "wgsl")

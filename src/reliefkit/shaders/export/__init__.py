@@ -60,7 +60,7 @@ for _target in (
     Target("glsl330", "OpenGL 3.3 core (GLSL 3.30)", glsl.write_glsl330, ".glsl"),
     Target("gles300", "OpenGL ES 3.0 / WebGL 2 (GLSL ES 3.00)", glsl.write_gles300, ".glsl"),
     Target("hlsl", "HLSL shader model 5.0: Direct3D 11/12, Unity, Unreal", hlsl.write, ".hlsl"),
-    Target("msl", "Metal Shading Language 2", msl.write, ".metal"),
+    Target("msl", "Metal Shading Language 2.0: macOS, iOS", msl.write, ".metal"),
     Target("wgsl", "WGSL for WebGPU (validated by naga)", wgsl.write, ".wgsl"),
 ):
     register_target(_target)

@@ -75,7 +75,8 @@ def write(method: str, *, depth_map: bool = False) -> str:
         method,
         target_line=(f"Target: HLSL, shader model {SHADER_MODEL[0]}.{SHADER_MODEL[1]} and up "
                      "(Direct3D 11/12, Unity, Unreal), translated from reliefkit's GLSL by "
-                     "glslang (SPIR-V) and SPIRV-Cross."),
+                     f"glslang {tools.version('glslangValidator')} (SPIR-V) and SPIRV-Cross "
+                     f"({tools.version('spirv-cross')})."),
         depth_map=depth_map, found=found, declared=declared,
         signatures=header.api(text, method), usage=_usage(method), sampling=sampling)
     alias = (f"\n// Unity's Custom Function node calls the function's name with _float\n"

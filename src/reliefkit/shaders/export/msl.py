@@ -1,4 +1,4 @@
-"""The MSL target (Metal 2 and up), written by SPIRV-Cross from the same SPIR-V as HLSL.
+"""The MSL target (Metal 2.0 and up), written by SPIRV-Cross from the same SPIR-V as HLSL.
 
 Metal has no global textures and no mutable globals: SPIRV-Cross passes each function the
 textures, samplers, uniforms and private globals (``rk_fetches``, ``rk_grad_x``, ``rk_grad_y``) it
@@ -12,6 +12,8 @@ import re
 
 from . import header, tools
 from .source import compiled, drop_stub
+
+MSL_VERSION = "20000"  # 2.0: every Mac since 2017 and iOS 11
 
 _SAMPLING = [
     "- Sampling: sample() with gradient2d(rk_grad_x, rk_grad_y), the pixel's footprint; "
@@ -44,8 +46,8 @@ def write(method: str, *, depth_map: bool = False) -> str:
     """``method`` as MSL functions (no entry point)."""
     source = compiled(method, depth_map=depth_map)
     found, what = source.found, source.what
-    text = tools.spirv_cross(tools.spirv(source.program, what=what), ["--msl"],
-                             what=what)
+    text = tools.spirv_cross(tools.spirv(source.program, what=what),
+                             ["--msl", "--msl-version", MSL_VERSION], what=what)
     text = drop_stub(text)
     declared = {}
     for resource in found:
@@ -60,8 +62,9 @@ def write(method: str, *, depth_map: bool = False) -> str:
     sampling = [line.replace("METHOD", method) for line in _SAMPLING]
     lines = header.block(
         method,
-        target_line=("Target: Metal Shading Language 2 (macOS, iOS), translated from reliefkit's "
-                     "GLSL by glslang (SPIR-V) and SPIRV-Cross."),
+        target_line=("Target: Metal Shading Language 2.0 and up (macOS, iOS), translated from "
+                     f"reliefkit's GLSL by glslang {tools.version('glslangValidator')} (SPIR-V) "
+                     f"and SPIRV-Cross ({tools.version('spirv-cross')})."),
         depth_map=depth_map, found=found, declared=declared,
         signatures=header.api(text, method), usage=_usage(method), sampling=sampling)
     return header.comment(lines) + "\n" + text

@@ -103,26 +103,33 @@ def naga(command: str, source: str, *, what: str) -> str:
     return out.decode("ascii")
 
 
-@cache
-def versions() -> dict[str, str]:
-    """The version of each tool the exports use (``"not installed"`` where one is missing)."""
-    def first_line(command: list[str]) -> str:
-        try:
-            return run(command, what="a version query").decode().strip().splitlines()[0]
-        except (OSError, ValueError, IndexError):
-            return "not installed"
+_VERSION_QUERIES: dict[str, list[str]] = {
+    "glslangValidator": ["glslangValidator", "--version"],
+    "spirv-val": ["spirv-val", "--version"],
+    "spirv-cross": ["spirv-cross", "--revision"],
+    "node": ["node", "--version"],
+}
 
-    found = {
-        "glslangValidator": first_line(["glslangValidator", "--version"]),
-        "spirv-val": first_line(["spirv-val", "--version"]),
-        "spirv-cross": first_line(["spirv-cross", "--revision"]),
-        "node": first_line(["node", "--version"]),
-    }
-    if "Debian" in found["spirv-cross"] and shutil.which("dpkg-query"):
-        found["spirv-cross"] = "Debian " + first_line(
-            ["dpkg-query", "-W", "-f", "${Version}", "spirv-cross"])
+
+@cache
+def version(tool: str) -> str:
+    """``tool``'s version as it reports it (``"not installed"`` where it is missing)."""
     try:
-        found["naga"] = naga("version", "", what="a version query").strip()
+        if tool == "naga":
+            return naga("version", "", what="a version query").strip()
+        if tool == "spirv-cross" and shutil.which("dpkg-query"):
+            # Debian's build answers --revision with "(Debian package)": ask dpkg instead
+            which(tool)
+            return "Debian " + run(["dpkg-query", "-W", "-f", "${Version}", "spirv-cross"],
+                                   what="a version query").decode().strip()
+        text = run(_VERSION_QUERIES[tool], what="a version query").decode().strip()
+        line = text.splitlines()[0] if text else "unknown"
+        # "Glslang Version: 11:12.0.0" is the library's ABI, then its release
+        return line.rsplit(":", 1)[-1].strip() if tool == "glslangValidator" else line
     except (OSError, ValueError):
-        found["naga"] = "not installed"
-    return found
+        return "not installed"
+
+
+def versions() -> dict[str, str]:
+    """The version of every tool the exports use."""
+    return {tool: version(tool) for tool in (*_VERSION_QUERIES, "naga")}

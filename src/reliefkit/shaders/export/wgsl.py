@@ -88,7 +88,7 @@ def write(method: str, *, depth_map: bool = False) -> str:
     lines = header.block(
         method,
         target_line=("Target: WGSL (WebGPU), translated from reliefkit's GLSL and validated by "
-                     "naga (npm naga-wasm)."),
+                     f"{tools.version('naga')}."),
         depth_map=depth_map, found=found, declared=declared,
         signatures=header.api(text, method), usage=_usage(method), sampling=sampling)
     return header.comment(lines) + "\n" + text
