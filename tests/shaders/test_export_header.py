@@ -97,3 +97,11 @@ def test_greek_letters_are_spelled_by_name():
     assert "γ" in raw  # the shader's comments use it: otherwise this test checks nothing
     text = exported("iterative_robust", "glsl330")
     assert "gamma = c/(c*V.z + s*sin theta)" in text
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_texture_notes_match_how_the_shader_declares_them(method):
+    """A note written for one layout must not outlive it: an array texture is called one."""
+    for resource in resources(exported(method, "glsl330")):
+        text = header.note(method, resource.name)
+        assert ("ARRAY" in text) == ("Array" in resource.glsl_type), resource.name
