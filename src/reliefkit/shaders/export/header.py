@@ -37,6 +37,13 @@ RESOURCE_NOTES: dict[str, str] = {
         "`reliefkit bake`. Format: FLOAT, R32F (the walk compares the ray with these maxima "
         "exactly; a quantised maximum must be rounded up, never down). Read texel by texel "
         "(no filtering, no mips)."),
+    "rk_max_mip": (
+        "the maximum mipmap: level 0 texel (i, j) = the max of the bilinear patch of cell "
+        "(i, j), level k = the max over 2x2 texels of level k - 1 (reliefkit.materials.maxmip). "
+        "Written by `reliefkit bake`. Format: R16 unorm with these EXPLICIT mip levels (not "
+        "box-filtered mips: upload each level as given), values rounded up, never down, so a "
+        "node is never below the relief under it. Read texel by texel at an explicit level "
+        "(no filtering)."),
     "u_wrap": (
         "int: 1 if the height map tiles (wrap / repeat addressing), 0 if it clamps; it must "
         "match the samplers' addressing, as the walk indexes texels by hand."),
