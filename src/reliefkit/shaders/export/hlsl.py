@@ -67,7 +67,7 @@ def write(method: str, *, depth_map: bool = False) -> str:
     declared = {}
     for match in _DECLARATION.finditer(text):
         name = match.group(1)
-        owner = name.removeprefix("sampler") if name.startswith("sampler") else name
+        owner = name.removeprefix("sampler")  # samplerX belongs to the texture X
         line = match.group(0).rstrip(";")
         declared[owner] = f"{declared[owner]} + {line}" if owner in declared else line
     sampling = [line.replace("METHOD", method) for line in _SAMPLING]
