@@ -2,9 +2,10 @@
 PY      ?= python3
 VENV    := .venv
 BIN     := $(VENV)/bin
-APT_PKGS := libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri glslang-tools xvfb xauth chromium chromium-driver
+APT_PKGS := libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri glslang-tools spirv-tools spirv-cross xvfb xauth chromium chromium-driver
 
-# three.js and the PNG decoder of the browser tests and `reliefkit web`, pinned in package-lock.json
+# the npm packages, pinned in package-lock.json: three.js and the PNG decoder (`reliefkit web`,
+# the three.js export and its browser tests), naga-wasm (the WGSL export)
 NODE_DONE := node_modules/.package-lock.json
 
 .PHONY: setup demo test lint bench clean
@@ -23,7 +24,8 @@ $(BIN)/python:
 	$(BIN)/python -m pip install -q -e ".[dev]"
 	touch .setup-done
 
-# npm ci only when node_modules is missing or older than the lock: no network after the first run
+# npm ci only when node_modules is missing or older than the lock: no network after the first run.
+# Debian's nodejs and npm only where npm is missing, so a Node already on PATH is kept.
 $(NODE_DONE): package.json package-lock.json
 	@command -v npm >/dev/null 2>&1 || { \
 	  echo "installing Debian packages: nodejs npm"; \

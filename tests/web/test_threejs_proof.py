@@ -35,7 +35,7 @@ from reliefkit.bake import bake, load
 from reliefkit.materials.io import linear_to_srgb
 from reliefkit.render.gl_render import render_gl
 from reliefkit.scene import make_scene
-from reliefkit.shaders.threejs import export_threejs
+from reliefkit.shaders.export import export
 from reliefkit.shading.texture import sample_rgb
 from reliefkit.web.server import node_modules
 
@@ -58,7 +58,7 @@ def site(tmp_path_factory):
     shutil.copy(HARNESS, root / "proof.html")
     os.symlink(node_modules(), root / "node_modules")
     for method in METHODS:
-        (root / f"{method}.js").write_text(export_threejs(method))
+        (root / f"{method}.js").write_text(export(method, "threejs"))
     handler = functools.partial(_Quiet, directory=str(root))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()

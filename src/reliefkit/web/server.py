@@ -60,9 +60,9 @@ def node_modules() -> Path:
 
 @cache
 def _module(method: str) -> bytes:
-    from ..shaders.threejs import export_threejs
+    from ..shaders.export import export
 
-    return export_threejs(method).encode("utf-8")
+    return export(method, "threejs").encode("utf-8")
 
 
 def methods_info() -> list[dict[str, Any]]:
