@@ -96,7 +96,7 @@ def test_greek_letters_are_spelled_by_name():
     raw = written("iterative_robust", "glsl330")
     assert "γ" in raw  # the shader's comments use it: otherwise this test checks nothing
     text = exported("iterative_robust", "glsl330")
-    assert "gamma = c/(c*V.z + s*sin theta)" in text
+    assert "gamma_c = c/(c*V.z + s*sin theta)" in text
 
 
 @pytest.mark.parametrize("method", METHODS)

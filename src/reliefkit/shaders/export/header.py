@@ -24,13 +24,13 @@ RESOURCE_NOTES: dict[str, str] = {
         "trilinear filtering; wrap (repeat) addressing to tile, clamp otherwise. Your own "
         "height map, or the one written by `reliefkit bake`."),
     "rk_cone_map": (
-        "the relaxed cone map: R = height (as rk_height_map), G = relaxed cone ratio "
-        "(horizontal texture units per unit of normalised height, in [0, 0.5]). Written by "
-        "`reliefkit bake` (reliefkit.materials.conemap). Format: RG16 unorm serves (the ratio "
-        "is at most 0.5; quantise it down, never up: a wider cone may step past a crossing); "
-        "reliefkit's GL backend uploads RG32F. Bilinear filtering, the height map's "
-        "addressing; its mip levels average cones, which is not conservative: clamp the "
-        "sampler to level 0 where every crossing matters."),
+        "the relaxed cone map: R = height (always height, as rk_height_map), G = relaxed cone "
+        "ratio (horizontal texture units per unit of normalised height, in [0, 1]). Written by "
+        "`reliefkit bake` (reliefkit.materials.conemap). Format: RG16 unorm, the ratio rounded "
+        "down, never up (a wider cone may step past a crossing), as reliefkit's GL backend "
+        "uploads it. Bilinear filtering, the height map's addressing; its mip levels average "
+        "cones, which is not conservative: clamp the sampler to level 0 where every crossing "
+        "matters."),
     "rk_pyramid": (
         "the min-max pyramid's maxima as a 2-D texture ARRAY, layer L = level L (the max over "
         "the (2^(L+1) - 1)^2 cells around each cell; reliefkit.materials.pyramid). Written by "
@@ -46,27 +46,20 @@ RESOURCE_NOTES: dict[str, str] = {
         "(no filtering)."),
     "u_wrap": (
         "int: 1 if the height map tiles (wrap / repeat addressing), 0 if it clamps; it must "
-        "match the samplers' addressing, as the walk indexes texels by hand."),
+        "match the samplers' addressing, as the cell solve and the walk index texels by hand."),
 }
-
-_UNREAD_PYRAMID = (
-    "not read by this method: the shared cell walk (include/walk.glsl) declares it, and the "
-    "method calls none of the functions that read it. Bind a 1x1 R32F texture ARRAY where the API "
-    "wants every binding bound (WebGPU, Vulkan), or nothing (OpenGL, WebGL and Direct3D 11 "
-    "accept an unbound texture that is never read). The pyramid written by `reliefkit bake` is "
-    "`exact`'s; a bake for this method writes none.")
 
 #: entries that differ for one method: (method, name) -> note
 METHOD_RESOURCE_NOTES: dict[tuple[str, str], str] = {
-    ("qdm", "rk_pyramid"): _UNREAD_PYRAMID,
-    ("maxmip", "rk_pyramid"): _UNREAD_PYRAMID,
     ("iterative_robust", "rk_cone_map"): (
-        "the relaxed cone map eroded by a 3x3 minimum (each texel keeps the narrowest cone of "
-        "its neighbourhood; reliefkit.methods.iterative_robust's precomputation): R = height "
-        "(as rk_height_map), G = cone ratio in [0, 0.5]. Written by `reliefkit bake`. Format: "
-        "RG16 unorm serves (quantise the ratio down, never up); reliefkit's GL backend uploads "
-        "RG32F. Bilinear filtering, the height map's addressing, level 0 (mip levels average "
-        "cones, which is not conservative)."),
+        "the conservative cone map (no relief inside any cone; each texel keeps the narrowest "
+        "cone of its 3x3 neighbourhood; reliefkit.materials.conemap): R = height (always "
+        "height), G = g = c/(1 + c) of the cone ratio c (horizontal texture units per unit of "
+        "normalised height; G = 1: nothing rises anywhere). Written by `reliefkit bake`. "
+        "Format: RG16 unorm, R to the nearest code, G rounded down, never up (a wider cone may "
+        "step past a crossing), as reliefkit's GL backend uploads it; the exact cell solve "
+        "reads R with texelFetch. Bilinear filtering, the height map's addressing, level 0 "
+        "(mip levels average cones, which is not conservative)."),
 }
 
 _READS = {
