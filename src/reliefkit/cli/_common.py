@@ -11,20 +11,51 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+import numpy as np
 
+from .. import _progress
 from .. import methods as registry
 from ..methods.rays import REFERENCE_PLANES
-from ..scene import SURFACES, DirectionalLight, PointLight, make_scene
+from ..scene import (
+    DEFAULT_AZIMUTH,
+    DEFAULT_VIEW,
+    SURFACES,
+    DirectionalLight,
+    PointLight,
+    generate_rays,
+    make_scene,
+)
 from ..scene.scene import Scene
 from ..shading import SHADOW_MODES
-from . import CLIError
+from . import CLIError, say
 
 #: the exceptions a broken or unreadable input file raises in the image readers
 READ_ERRORS = (ValueError, OSError, SyntaxError, EOFError, zlib.error)
 #: the smallest height map the command line accepts (a 1×1 map is a constant: no relief)
 MIN_SIDE = 2
+#: a relief deeper than this (texture units) is accepted with a warning: a ray then crosses
+#: several tiles of relief, and every method but ``exact`` shows noise
+DEEP_SCALE = 0.5
+
+
+# ---------------------------------------------------------------- renamed options
+
+class _DeprecatedAlias(argparse.Action):
+    """An old spelling of an option: it sets the new one's value and warns once."""
+
+    def __init__(self, option_strings, dest, *, new: str, **kwargs) -> None:
+        self.new = new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        say("warning", f"{option_string} is deprecated here; use {self.new}")
+        setattr(namespace, self.dest, values)
+
+
+def add_deprecated_alias(parser, old: str, new: str, dest: str, **kwargs) -> None:
+    """Accept ``old`` as an undocumented, deprecated spelling of the option ``new``."""
+    parser.add_argument(old, dest=dest, action=_DeprecatedAlias, new=new,
+                        default=argparse.SUPPRESS, help=argparse.SUPPRESS, **kwargs)
 
 
 # ---------------------------------------------------------------- output files
@@ -84,19 +115,35 @@ def add_param_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="a method parameter (repeatable); see `reliefkit methods`")
     group = parser.add_argument_group("method parameters (each applies to the methods named)")
-    owners: dict[str, list[str]] = {}
-    docs: dict[str, str] = {}
-    for name in registry.names():
-        for param in registry.get(name).params:
-            owners.setdefault(param.name, []).append(name)
-            docs.setdefault(param.name, param.doc)
     taken = {option for action in parser._actions for option in action.option_strings}
-    for pname, methods in owners.items():
+    for pname, text in param_help().items():
         flag = _param_flag(pname)
         if flag in taken:  # a scene option already uses the name: --param still sets it
             continue
         group.add_argument(flag, dest=f"param__{pname}", default=argparse.SUPPRESS,
-                           metavar="VALUE", help=f"{docs[pname]} ({', '.join(methods)})")
+                           metavar="VALUE", help=text)
+
+
+def param_help() -> dict[str, str]:
+    """The help of each parameter name, from the registry's docs: one text per meaning (a name
+    may mean different things in different methods), with each method's default."""
+    docs: dict[str, dict[str, dict[str, list[str]]]] = {}
+    for name in registry.names():
+        for param in registry.get(name).params:
+            defaults = docs.setdefault(param.name, {}).setdefault(param.doc, {})
+            defaults.setdefault(repr(param.default), []).append(name)
+    out = {}
+    for pname, by_doc in docs.items():
+        parts = []
+        for doc, defaults in by_doc.items():
+            owners = [m for methods in defaults.values() for m in methods]
+            lead = "" if len(by_doc) == 1 else f"{', '.join(owners)}: "
+            values = ", ".join(value if lead and len(defaults) == 1
+                               else f"{value} ({', '.join(methods)})"
+                               for value, methods in defaults.items())
+            parts.append(f"{lead}{doc}; default {values}")
+        out[pname] = ". ".join(parts)
+    return out
 
 
 def given_params(args: argparse.Namespace) -> dict[str, str]:
@@ -188,13 +235,13 @@ def parse_light(text: str) -> DirectionalLight | PointLight:
 
 
 def add_scene_options(parser: argparse.ArgumentParser, *, size: str = "320x240",
-                      view: float | None = 45.0) -> None:
+                      view: float | None = DEFAULT_VIEW) -> None:
     group = parser.add_argument_group("scene")
     if view is not None:
         group.add_argument("--view", type=float, default=view, metavar="DEG",
                            help=f"view angle θ from the surface normal, [0, 90) (default {view:g})")
-    group.add_argument("--azimuth", type=float, default=30.0, metavar="DEG",
-                       help="view azimuth φ (default 30)")
+    group.add_argument("--azimuth", type=float, default=DEFAULT_AZIMUTH, metavar="DEG",
+                       help=f"view azimuth φ (default {DEFAULT_AZIMUTH:g})")
     group.add_argument("--size", default=size, metavar="WxH",
                        help=f"image resolution, WxH or N (default {size})")
     group.add_argument("--surface", choices=SURFACES, default="plane",
@@ -205,10 +252,12 @@ def add_scene_options(parser: argparse.ArgumentParser, *, size: str = "320x240",
                        help="cut hits that leave the surface (silhouettes) instead of tiling")
     group.add_argument("--distance", type=float, default=None,
                        help="eye distance from the target (default 1.6 plane, 2.2 cylinder)")
-    group.add_argument("--fov", type=float, default=40.0, help="vertical field of view (deg)")
+    group.add_argument("--fov", type=float, default=40.0,
+                       help="vertical field of view in degrees (default 40)")
     group.add_argument("--lights", nargs="+", default=None, metavar="SPEC",
                        help="lights: dir:THETA,PHI[,INTENSITY[,RRGGBB]] or "
-                       "point:X,Y,Z[,INTENSITY[,RRGGBB]] (default: a key and a fill light)")
+                       "point:X,Y,Z[,INTENSITY[,RRGGBB]] (default: a key and a fill light); "
+                       "one below the surface's horizon is accepted with a warning")
     group.add_argument("--reference-plane", choices=tuple(REFERENCE_PLANES), default="bottom",
                        help="where the polygon sits in the relief volume (default bottom, as "
                        "in the paper; engines use top)")
@@ -224,9 +273,25 @@ def add_scene_options(parser: argparse.ArgumentParser, *, size: str = "320x240",
 def scene_from_args(args: argparse.Namespace, view: float | None = None) -> Scene:
     width, height = parse_size(args.size)
     lights = None if args.lights is None else tuple(parse_light(s) for s in args.lights)
-    return make_scene(args.view if view is None else view, args.azimuth, width=width,
-                      height=height, surface=args.surface, distance=args.distance, fov=args.fov,
-                      tiling=args.tiling, borders=args.borders, lights=lights)
+    scene = make_scene(args.view if view is None else view, args.azimuth, width=width,
+                       height=height, surface=args.surface, distance=args.distance,
+                       fov=args.fov, tiling=args.tiling, borders=args.borders, lights=lights)
+    if lights is not None:
+        for spec, dark in zip(args.lights, unlit_lights(scene), strict=True):
+            if dark:
+                say("warning", f"light {spec} is below the surface's horizon at every pixel in "
+                    "view: it adds no light (only the ambient term shows)")
+    return scene
+
+
+def unlit_lights(scene: Scene) -> list[bool]:
+    """For each light of ``scene``: whether it is below the surface's horizon (``N·L ≤ 0``) at
+    every pixel the surface covers."""
+    rays = generate_rays(scene)
+    if rays.light.shape[0] == 0:
+        return [False] * len(scene.lights)
+    # tangent space: the geometric normal is +z, so L_z is N·L
+    return [bool(np.all(rays.light[:, i, 2] <= 0.0)) for i in range(rays.light.shape[1])]
 
 
 # ---------------------------------------------------------------- materials
@@ -241,21 +306,51 @@ def add_material_options(parser: argparse.ArgumentParser) -> None:
                        help="resolution of a built-in material (default 512)")
     group.add_argument("--depth-map", action="store_true",
                        help="the image is a depth map (1 = deepest): h = 1 − d")
+    group.add_argument("--albedo", metavar="FILE",
+                       help="a colour map (sRGB image, or linear float TIFF/.npy) for the "
+                       "material, instead of its own")
+    group.add_argument("--normal-map", metavar="FILE",
+                       help="a tangent-space normal map for the shading, instead of normals "
+                       "baked from the heights")
+    group.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
+                       help="the --normal-map's convention: directx stores green flipped "
+                       "(default opengl)")
     group.add_argument("--addressing", choices=("wrap", "clamp"), default="wrap",
                        help="texture addressing of a loaded height map (default wrap)")
     group.add_argument("--scale", type=float, default=None, metavar="S",
-                       help="relief depth s in texture units (default: the material's)")
+                       help="relief depth s in texture units (default: the material's own); "
+                       f"more than {DEEP_SCALE:g} is accepted with a warning")
+
+
+def material_label(spec: str) -> str:
+    """A file-name-friendly name of ``--material``: the built-in's name, or the file's stem."""
+    from .. import materials
+    if materials.is_builtin(spec) and not Path(spec).exists():
+        return materials.ALIASES.get(spec, spec)
+    path = Path(spec)
+    return path.stem if path.is_file() else path.name
 
 
 def load_material(args: argparse.Namespace):
-    """The material named by ``--material``: a built-in name, an image or .npy file, a folder."""
+    """The material named by ``--material`` (a built-in name, an image or .npy file, a folder),
+    with ``--albedo`` and ``--normal-map`` in place of its own maps."""
     from .. import materials
     spec = args.material
-    if spec in materials.names():
+    if args.scale is not None and np.isfinite(args.scale) and args.scale > DEEP_SCALE:
+        say("warning", f"--scale {args.scale:g} is a relief deeper than {DEEP_SCALE:g} texture "
+            "units: rays cross several tiles of it and every method but exact shows noise")
+    if materials.is_builtin(spec) and not Path(spec).exists():
         if not 2 <= args.texture_size <= materials.generators.MAX_SIDE:
             raise CLIError(f"--texture-size must lie in [2, {materials.generators.MAX_SIDE}], "
                            f"got {args.texture_size}")
-        return materials.builtin(spec, size=args.texture_size)
+        material = materials.builtin(spec, size=args.texture_size)
+    else:
+        material = _load_file_material(args, spec)
+    return _with_maps(material, args)
+
+
+def _load_file_material(args: argparse.Namespace, spec: str):
+    from .. import materials
     path = Path(spec)
     if not path.exists():
         raise CLIError(f"material {spec!r} is neither a built-in ({', '.join(materials.names())})"
@@ -274,19 +369,57 @@ def load_material(args: argparse.Namespace):
     return material
 
 
+def _with_maps(material, args: argparse.Namespace):
+    """``material`` with the colour and normal maps of ``--albedo`` and ``--normal-map``."""
+    albedo_path = getattr(args, "albedo", None)
+    normal_path = getattr(args, "normal_map", None)
+    if albedo_path is None and normal_path is None:
+        return material
+    from ..materials import Material, io
+    albedo, normal = material.albedo, material.normal
+    parts = [material.description]
+    try:
+        if albedo_path is not None:
+            albedo = io.load_image_rgb(_existing(albedo_path, "--albedo"))
+            parts.append(f"albedo from {Path(albedo_path).name}")
+        if normal_path is not None:
+            normal = io.load_normal_map(_existing(normal_path, "--normal-map"),
+                                        convention=args.normal_convention)
+            parts.append(f"normals from {Path(normal_path).name}")
+    except READ_ERRORS as error:
+        message = str(error) or type(error).__name__
+        raise CLIError(f"cannot load {message}") from None
+    return Material(material.name, material.height, albedo, normal,
+                    default_scale=material.default_scale,
+                    description="; ".join(p for p in parts if p))
+
+
+def _existing(path: str, option: str) -> Path:
+    target = Path(path)
+    if not target.is_file():
+        raise CLIError(f"{option} {path!r} is not an existing file")
+    return target
+
+
 # ---------------------------------------------------------------- progress
 
 @contextlib.contextmanager
-def progress_bar(description: str, total: int) -> Iterator[Any]:
-    """A rich progress bar on stderr (hidden when stderr is not a terminal); yields ``advance``."""
-    console = Console(stderr=True)
-    bar = Progress(TextColumn("{task.description}"), BarColumn(),
-                   TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                   console=console, transient=True, disable=not console.is_terminal)
-    with bar:
-        task = bar.add_task(description, total=total)
-
-        def advance(label: str | None = None) -> None:
-            bar.update(task, advance=1, description=label or description)
-
+def progress_bar(description: str, total: int, *, enabled: bool | None = None
+                 ) -> Iterator[Any]:
+    """A progress bar on stderr (by default only when stderr is a terminal); yields
+    ``advance(label=None)``."""
+    with _progress.progress(description, total, enabled=enabled) as advance:
         yield advance
+
+
+def prepare_method(method: str, material, params: dict[str, Any], *,
+                   enabled: bool | None = None) -> None:
+    """Build ``method``'s precomputed data (cone map, pyramid) for ``material`` before it is
+    rendered, under a spinner on stderr saying so: on a large map that can take minutes."""
+    field = getattr(material, "height", material)
+    if registry.is_prepared(method, field, **params):
+        return
+    rows, cols = field.shape
+    with _progress.status(f"{method}: precomputing its data for the {cols}x{rows} map "
+                          "(once per map; cached on disk where it can be)", enabled=enabled):
+        registry.prepare(method, field, **params)

@@ -8,6 +8,8 @@ import json
 from rich.console import Console
 from rich.table import Table
 
+from ._common import add_deprecated_alias
+
 EXAMPLE = """examples:
   reliefkit claims                                   # every built-in material, 30–85°
   reliefkit claims --material bricks --theta 60,85 --json
@@ -31,15 +33,18 @@ def add_parser(sub) -> None:
                         help="view angles (default 30,45,60,75,85; target: 60,75,85)")
     parser.add_argument("--scale", action="append", default=[],
                         help="relief depths (default 0.1; target: 0.05,0.1)")
-    parser.add_argument("--size", type=int, help="material size in texels (default 128; "
-                        "target 256)")
+    parser.add_argument("--texture-size", type=int, metavar="N",
+                        help="material size in texels (default 128; target 256)")
     parser.add_argument("--resolution", type=int, help="rays per side (default 64; target 128)")
-    parser.add_argument("--image-size", type=int, default=64,
-                        help="rendered image side for claim 3 (default 64)")
+    parser.add_argument("--size", type=int, default=64, metavar="N", dest="image_size",
+                        help="rendered image side in pixels for claim 3 (default 64)")
+    add_deprecated_alias(parser, "--image-size", "--size", "image_size", type=int)
     parser.add_argument("--target", action="store_true",
                         help="the iterative_robust target table of DESIGN §4 instead")
     parser.add_argument("--json", action="store_true", help="print JSON")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="progress on stderr (default: only when stderr is a terminal)")
+    parser.add_argument("--quiet", action="store_true", help="no progress (--no-progress)")
     parser.set_defaults(func=run)
 
 
@@ -60,14 +65,16 @@ def _check_positive(name: str, value: int | None) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..evaluate import claims
 
-    for name in ("size", "resolution", "image_size"):
-        _check_positive(name.replace("_", "-"), getattr(args, name))
+    for name, option in (("texture_size", "texture-size"), ("resolution", "resolution"),
+                         ("image_size", "size")):
+        _check_positive(option, getattr(args, name))
+    progress = False if args.quiet else args.progress
     materials = [m for item in args.material for m in item.split(",") if m]
     if args.target:
         rows = claims.target_table(
             materials or None, thetas=_values(args.theta, claims.TARGET_THETAS),
-            scales=_values(args.scale, claims.TARGET_SCALES), size=args.size or 256,
-            resolution=args.resolution or 128, progress=not args.quiet)
+            scales=_values(args.scale, claims.TARGET_SCALES), size=args.texture_size or 256,
+            resolution=args.resolution or 128, progress=progress)
         if args.json:
             print(json.dumps(rows, indent=2))
         else:
@@ -75,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     found = claims.evaluate_claims(
         materials or None, thetas=_values(args.theta, claims.CLAIM_THETAS),
-        scales=_values(args.scale, (0.1,)), size=args.size or 128,
-        resolution=args.resolution or 64, image_size=args.image_size, progress=not args.quiet)
+        scales=_values(args.scale, (0.1,)), size=args.texture_size or 128,
+        resolution=args.resolution or 64, image_size=args.image_size, progress=progress)
     if args.json:
         print(json.dumps([c.as_dict() for c in found], indent=2))
         return 0

@@ -2,18 +2,15 @@
 its error against ``exact``.
 
 The paper's Figure 5 sets (a) its iterative method beside (b) traditional parallax mapping
-(``offset_limiting``, Welsh 2004). This adds ``pom`` (Tatarchuk 2006), reliefkit's
-``iterative_robust`` and the ``exact`` reference, each with a heat map of its texture-coordinate
-error in texels and a caption (mean error, share of pixels more than 1 texel off, mean fetches).
-The output is one PNG grid (matplotlib) and a small self-contained HTML page beside it.
+(offset_limiting, Welsh 2004). This adds pom (Tatarchuk 2006), reliefkit's iterative_robust and
+the exact reference, each with a heat map of its texture-coordinate error in texels and a
+caption (mean error, share of pixels more than 1 texel off, mean fetches). The output is one PNG
+grid, panels at the image size, and a small self-contained HTML page beside it.
 """
 
 from __future__ import annotations
 
 import argparse
-import base64
-import html
-import io
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -27,8 +24,7 @@ from rich.table import Table
 
 from .. import methods as registry
 from .._atomic import write_bytes, write_text
-from ..render import RenderResult, render
-from ..render.output import encode_png, quantize
+from ..render import BACKENDS, RenderResult, render
 from ..scene import Scene
 from ._common import (
     add_material_options,
@@ -36,28 +32,23 @@ from ._common import (
     add_scene_options,
     check_output,
     load_material,
+    material_label,
     params_by_method,
+    prepare_method,
     progress_bar,
     scene_from_args,
 )
+from .compare_page import LABELS, figure_png, page_html, title  # noqa: F401  (re-exported)
 
 #: the methods of the comparison, in the order they are shown
 DEFAULT_METHODS: tuple[str, ...] = ("offset_limiting", "iterative", "pom", "iterative_robust",
                                     "exact")
-LABELS: dict[str, str] = {
-    "offset_limiting": "offset_limiting — traditional parallax (paper's Fig. 5b)",
-    "iterative": "iterative — the paper's method (Fig. 5a)",
-    "pom": "pom — parallax occlusion mapping",
-    "iterative_robust": "iterative_robust — reliefkit",
-    "exact": "exact — the reference",
-}
-#: error heat maps saturate here (texels)
-ERROR_LIMIT = 4.0
 
 EXAMPLE = """examples:
   reliefkit compare --material bricks --view 75 -o compare.png
   reliefkit compare --view 80 --methods parallax,iterative,exact --size 640x480 -o fig5.png
-"""
+  reliefkit compare --backend gl --material gravel_photo
+Without -o the grid goes to ./compare-MATERIAL-VIEW.png and the page beside it (.html)."""
 
 
 @dataclass
@@ -78,6 +69,7 @@ class Comparison:
         rows = []
         for result in self.results:
             stats = result.summary()
+            seconds = result.seconds
             rows.append({
                 "method": result.method,
                 "view": self.view,
@@ -87,7 +79,9 @@ class Comparison:
                 "mean_fetches": stats.get("mean_fetches", float("nan")),
                 "p95_fetches": stats.get("p95_fetches", float("nan")),
                 "converged_share": stats.get("converged_share", float("nan")),
-                "seconds": result.seconds.get("trace", float("nan")),
+                "precompute_s": seconds.get("precompute", float("nan")),
+                "compile_s": seconds.get("compile", float("nan")),
+                "seconds": seconds.get("trace", float("nan")),
             })
         return rows
 
@@ -104,28 +98,38 @@ def run_comparison(
     shadows: str | None = None,
     params: dict[str, dict[str, Any]] | None = None,
     samples: int = 1,
+    backend: str = "cpu",
     advance: Callable[[str], None] | None = None,
+    before: Callable[[str], None] | None = None,
 ) -> Comparison:
     """Render ``scene`` with each registered method of ``methods`` and ``exact``.
 
-    ``exact`` is traced once; every other method's error is its uv distance to that, in texels
-    (DESIGN §2). A method not registered is skipped with a note.
+    ``exact`` is traced once on the CPU (the reference); every method — ``exact`` too when the
+    ``backend`` is not the CPU — is rendered on ``backend`` and its error is its uv distance to
+    the reference, in texels (DESIGN §2). A method not registered is skipped with a note.
+    ``before(name)`` is called before each method is rendered (the command line builds the
+    method's precomputed data there, under a spinner).
     """
     params = params or {}
     available = [m for m in methods if m in registry.names()]
     notes = [f"method {m!r} is not registered in this build of reliefkit; skipped"
              for m in methods if m not in registry.names()]
+    if before is not None:
+        before("exact")
     truth = render(scene, material, "exact", scale=scale, reference=reference, shadows=shadows,
                    with_error=True, samples=samples, **params.get("exact", {}))
     field_ = truth_field(material)
     comparison = Comparison(scene=scene, material=truth.material, scale=truth.scale,
                             reference=reference, view=view, azimuth=azimuth, notes=notes)
     for name in available:
-        if name == "exact":
+        if name == "exact" and backend == "cpu":
             result = truth
         else:
-            result = render(scene, material, name, scale=scale, reference=reference,
-                            shadows=shadows, samples=samples, **params.get(name, {}))
+            if before is not None:
+                before(name)
+            result = render(scene, material, name, backend=backend, scale=scale,
+                            reference=reference, shadows=shadows, samples=samples,
+                            **params.get(name, {}))
             error = np.full(result.t.shape, np.nan)
             covered = result.covered
             error[covered] = field_.distance_texels(result.uv[covered], truth.uv[covered])
@@ -141,116 +145,27 @@ def truth_field(material):
     return as_material(material).height
 
 
-def caption(row: dict[str, Any]) -> str:
-    return (f"mean error {row['mean_error']:.3f} texels\n"
-            f"{100 * row['share_over_1']:.2f}% > 1 texel · {row['mean_fetches']:.1f} fetches")
-
-
-def title(comparison: Comparison) -> str:
-    return (f"{comparison.material}: θ = {comparison.view:g}°, φ = {comparison.azimuth:g}°, "
-            f"s = {comparison.scale:g}, {comparison.reference} reference plane")
-
-
-def figure_png(comparison: Comparison) -> bytes:
-    """The grid: renders on top, error heat maps with captions below (PNG bytes)."""
-    from matplotlib import colormaps
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    count = len(comparison.results)
-    height, width = comparison.results[0].image.shape[:2]
-    panel = 3.2
-    fig = Figure(figsize=(panel * count + 0.8, 2 * panel * height / width + 1.1), dpi=100,
-                 layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(2, count, squeeze=False)
-    cmap = colormaps["magma"].with_extremes(bad=(0.85, 0.85, 0.85))
-    heat = None
-    for col, (result, row) in enumerate(zip(comparison.results, comparison.rows(),
-                                            strict=True)):
-        top, bottom = axes[0, col], axes[1, col]
-        top.imshow(quantize(result.image, 8), interpolation="nearest")
-        top.set_title(LABELS.get(result.method, result.method), fontsize=8)
-        error = np.where(result.covered, result.error, np.nan)
-        heat = bottom.imshow(np.clip(error, 0.0, ERROR_LIMIT), cmap=cmap, vmin=0.0,
-                             vmax=ERROR_LIMIT, interpolation="nearest")
-        bottom.set_title(caption(row), fontsize=8)
-        for ax in (top, bottom):
-            ax.set_xticks([])
-            ax.set_yticks([])
-    fig.colorbar(heat, ax=list(axes[:, -1]), fraction=0.05, pad=0.02, shrink=0.6,
-                 label=f"uv error vs exact (texels, clipped at {ERROR_LIMIT:g})")
-    fig.suptitle(title(comparison), fontsize=10)
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", metadata={"Software": None})
-    return buffer.getvalue()
-
-
-def _data_uri(png: bytes) -> str:
-    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
-
-
-def page_html(comparison: Comparison, grid_png: bytes) -> str:
-    """A small self-contained HTML page: the grid, one render per method, and the table."""
-    rows = comparison.rows()
-    cells = "".join(
-        f"<tr><td>{html.escape(r['method'])}</td><td>{r['mean_error']:.3f}</td>"
-        f"<td>{r['p95_error']:.3f}</td><td>{100 * r['share_over_1']:.2f}%</td>"
-        f"<td>{r['mean_fetches']:.2f}</td><td>{r['p95_fetches']:.0f}</td>"
-        f"<td>{100 * r['converged_share']:.1f}%</td></tr>"
-        for r in rows)
-    figures = "".join(
-        f'<figure><img src="{_data_uri(encode_png(quantize(r.image, 8)))}" '
-        f'alt="{html.escape(r.method)}"><figcaption>{html.escape(LABELS.get(r.method, r.method))}'
-        f"<br>{html.escape(caption(row)).replace(chr(10), '<br>')}</figcaption></figure>"
-        for r, row in zip(comparison.results, rows, strict=True))
-    notes = "".join(f"<p class=note>{html.escape(n)}</p>" for n in comparison.notes)
-    heading = html.escape(title(comparison))
-    return f"""<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>reliefkit compare — {heading}</title>
-<style>
-body {{ font: 14px/1.4 system-ui, sans-serif; margin: 2em; color: #222; }}
-table {{ border-collapse: collapse; margin: 1em 0; }}
-td, th {{ border: 1px solid #ccc; padding: .25em .6em; text-align: right; }}
-td:first-child {{ text-align: left; }}
-figure {{ display: inline-block; margin: 0 1em 1em 0; vertical-align: top; }}
-figcaption {{ font-size: 12px; max-width: 20em; }}
-img.grid {{ max-width: 100%; }}
-.note {{ color: #a40; }}
-</style></head><body>
-<h1>{heading}</h1>
-<p>The paper's Figure 5 — (a) its iterative method, (b) traditional parallax mapping (offset
-limiting) — with parallax occlusion mapping, reliefkit's iterative_robust and the exact reference.
-Error is the distance of each pixel's found texture coordinate from the exact one, in texels of
-the height map; fetches are height reads per pixel.</p>
-{notes}
-<table><tr><th>method</th><th>mean error (texels)</th><th>p95 error</th><th>&gt; 1 texel</th>
-<th>mean fetches</th><th>p95 fetches</th><th>converged</th></tr>
-{cells}</table>
-<img class="grid" src="{_data_uri(grid_png)}" alt="comparison grid">
-<div>{figures}</div>
-</body></html>
-"""
-
-
 def summary_table(rows: Sequence[dict[str, Any]], *, title_text: str) -> Table:
+    """The summary: accuracy, cost, and the times — precomputation, first-call compilation
+    and the trace — each in its own column."""
     table = Table(title=title_text, box=box.SIMPLE_HEAD)
     for column in ("θ", "method", "mean err (tx)", "p95 err", "> 1 tx", "fetches", "p95 f",
-                   "converged", "trace s"):
+                   "converged", "precomp s", "compile s", "trace s"):
         table.add_column(column, justify="left" if column == "method" else "right",
                          no_wrap=True)
     for r in rows:
         table.add_row(f"{r['view']:g}°", r["method"], f"{r['mean_error']:.3f}",
                       f"{r['p95_error']:.3f}", f"{100 * r['share_over_1']:.2f}%",
                       f"{r['mean_fetches']:.2f}", f"{r['p95_fetches']:.0f}",
-                      f"{100 * r['converged_share']:.1f}%", f"{r['seconds']:.2f}")
+                      f"{100 * r['converged_share']:.1f}%", f"{r['precompute_s']:.2f}",
+                      f"{r['compile_s']:.2f}", f"{r['seconds']:.2f}")
     return table
 
 
 def table_console() -> Console:
-    """stdout; a pipe or file gets 120 columns so the table is not folded at 80."""
+    """stdout; a pipe or file gets 132 columns so the table is not folded at 80."""
     console = Console()
-    return console if console.is_terminal else Console(width=120)
+    return console if console.is_terminal else Console(width=132)
 
 
 def write_comparison(comparison: Comparison, png_path: Path, html_path: Path) -> None:
@@ -275,11 +190,17 @@ def compare_once(args: argparse.Namespace, material, view: float, png_path: Path
     methods = parse_methods(args.methods)
     params = params_by_method(args, [m for m in methods if m in registry.names()])
     scene = scene_from_args(args, view=view)
+    backend = getattr(args, "backend", "cpu")
+
+    def before(name: str) -> None:
+        prepare_method(name, material, params.get(name, registry.get(name).defaults()))
+
     with progress_bar(f"θ = {view:g}°", total=len(methods)) as advance:
         comparison = run_comparison(scene, material, methods, view=view, azimuth=args.azimuth,
                                     scale=args.scale, reference=args.reference_plane,
                                     shadows=args.shadows, params=params,
-                                    samples=args.samples, advance=advance)
+                                    samples=args.samples, backend=backend, advance=advance,
+                                    before=before)
     for note in comparison.notes:
         print(f"reliefkit: note: {note}", file=sys.stderr)
     if not comparison.results:
@@ -291,6 +212,9 @@ def compare_once(args: argparse.Namespace, material, view: float, png_path: Path
 def add_compare_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="A,B,...",
                         help=f"methods to compare (default {','.join(DEFAULT_METHODS)})")
+    parser.add_argument("--backend", choices=tuple(BACKENDS), default="cpu",
+                        help="renderer of the methods (default cpu, the reference); the errors "
+                        "are always against exact on the CPU")
     add_material_options(parser)
 
 
@@ -302,17 +226,23 @@ def add_parser(sub) -> None:
         epilog=EXAMPLE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("-o", "--output", required=True, metavar="FILE.png",
-                        help="the grid image; the HTML page is written beside it (FILE.html)")
+    parser.add_argument("-o", "--output", metavar="FILE.png",
+                        help="the grid image; the HTML page is written beside it (FILE.html) "
+                        "(default ./compare-MATERIAL-VIEW.png)")
     parser.add_argument("--force", action="store_true", help="overwrite existing outputs")
     add_compare_options(parser)
-    add_scene_options(parser, view=75.0)
+    add_scene_options(parser)
     add_param_options(parser)  # each applies to every compared method that has it
     parser.set_defaults(func=run)
 
 
+def default_output(args: argparse.Namespace) -> str:
+    return f"compare-{material_label(args.material)}-{args.view:g}.png"
+
+
 def run(args: argparse.Namespace) -> int:
-    png_path = check_output(args.output, force=args.force, suffixes=(".png",))
+    png_path = check_output(args.output or default_output(args), force=args.force,
+                            suffixes=(".png",))
     html_path = check_output(png_path.with_suffix(".html"), force=args.force,
                              suffixes=(".html",))
     parse_methods(args.methods)

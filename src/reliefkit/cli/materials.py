@@ -14,7 +14,7 @@ from .. import methods as registry
 from .._atomic import write_bytes
 from ..render import render
 from ..render.output import quantize
-from ..scene import make_scene
+from ..scene import DEFAULT_AZIMUTH, DEFAULT_VIEW, make_scene
 from ._common import check_output, progress_bar
 from .compare import table_console
 
@@ -40,8 +40,8 @@ def add_parser(sub) -> None:
     parser.add_argument("--sheet", metavar="FILE.png", help="write a thumbnail sheet")
     parser.add_argument("--texture-size", type=int, default=128, metavar="N",
                         help="material resolution for the sheet (default 128)")
-    parser.add_argument("--view", type=float, default=60.0, metavar="DEG",
-                        help="view angle of the sheet's renders (default 60)")
+    parser.add_argument("--view", type=float, default=DEFAULT_VIEW, metavar="DEG",
+                        help=f"view angle of the sheet's renders (default {DEFAULT_VIEW:g})")
     parser.add_argument("--force", action="store_true", help="overwrite an existing sheet")
     parser.set_defaults(func=run)
 
@@ -52,7 +52,7 @@ def sheet_png(names: list[str], *, size: int, view: float) -> bytes:
     from matplotlib.figure import Figure
 
     method = next(m for m in SHEET_METHODS if m in registry.names())
-    scene = make_scene(view, 30.0, width=160, height=120)
+    scene = make_scene(view, DEFAULT_AZIMUTH, width=160, height=120)
     columns = ("height", "albedo", "normal map", f"{method}, θ = {view:g}°")
     fig = Figure(figsize=(2.0 * len(columns) + 0.4, 1.6 * len(names) + 0.5), dpi=100,
                  layout="constrained")

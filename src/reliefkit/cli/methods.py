@@ -7,6 +7,7 @@ import json
 
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from .. import methods as registry
 
@@ -36,16 +37,36 @@ def describe() -> list[dict]:
     return rows
 
 
+def param_text(params: list[dict]) -> str:
+    """``name=default: doc`` per parameter, one a line."""
+    return "\n".join(f"{p['name']}={p['default']!r}: {p['doc']}" for p in params) or "—"
+
+
+def table(rows: list[dict]) -> Table:
+    """Readable at 80 columns: names and ``name=default`` words are never broken; the
+    descriptions wrap at spaces."""
+    out = Table(title="reliefkit methods", show_lines=True)
+    longest_name = max(len(r["name"]) for r in rows)
+    longest_setting = max((len(f"{p['name']}={p['default']!r}:") for r in rows
+                           for p in r["params"]), default=1)
+    out.add_column("method (kind)", no_wrap=True, min_width=longest_name)
+    out.add_column("what it does — reference", ratio=1, overflow="fold")
+    out.add_column("parameters (defaults)", ratio=1, min_width=longest_setting,
+                   overflow="fold")
+    for row in rows:
+        name = Text(row["name"], style="bold")
+        name.append(f"\n{row['kind']}", style="dim")
+        summary = Text(row["summary"])
+        if row["reference"] and row["reference"] != "—":
+            summary.append(f"\n{row['reference']}", style="dim")
+        out.add_row(name, summary, param_text(row["params"]))
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     rows = describe()
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
-    table = Table(title="reliefkit methods")
-    for column in ("name", "kind", "what it does", "parameters (defaults)", "reference"):
-        table.add_column(column, overflow="fold")
-    for row in rows:
-        params = "\n".join(f"{p['name']}={p['default']!r}: {p['doc']}" for p in row["params"])
-        table.add_row(row["name"], row["kind"], row["summary"], params or "—", row["reference"])
-    Console().print(table)
+    Console().print(table(rows))
     return 0

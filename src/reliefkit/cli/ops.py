@@ -6,6 +6,7 @@ import argparse
 import json
 import re
 
+from rich import box
 from rich.console import Console
 from rich.table import Table
 
@@ -47,7 +48,7 @@ def rows(names: list[str]) -> list[dict]:
     return table
 
 
-_SHORT = {"transcendental": "transc", "compare": "cmp"}
+_SHORT = {"transcendental": "trans", "compare": "cmp"}
 
 
 def loop_label(source: str) -> str:
@@ -59,6 +60,11 @@ def loop_label(source: str) -> str:
     if match:
         return f"while {match.group(1).strip()}"
     return source.rstrip("{ ").strip() or "loop"
+
+
+def short_label(source: str) -> str:
+    """:func:`loop_label` with the arguments of function calls elided: ``f(…) >= t``."""
+    return re.sub(r"\b(\w+)\([^()]*\)", r"\1(…)", loop_label(source))
 
 
 def markdown(table_rows: list[dict]) -> str:
@@ -82,15 +88,22 @@ def run(args: argparse.Namespace) -> int:
     if args.markdown:
         print(markdown(table_rows))
         return 0
-    table = Table(title="float operations in the compiled shaders (SPIR-V), per iteration of "
-                  "each loop and per pixel outside the loops")
-    table.add_column("method", no_wrap=True)
-    table.add_column("loop", no_wrap=True)
-    for column in ops.COLUMNS:
-        table.add_column(_SHORT.get(column, column), justify="right")
-    for row in table_rows:
-        loop = (f"{'  ' * max(row['depth'] - 1, 0)}{loop_label(row['loop'])} (line {row['line']})"
-                if row["loop"] else "per pixel")
-        table.add_row(row["method"], loop, *(str(row[column]) for column in ops.COLUMNS))
-    Console(width=max(Console().width, 110)).print(table)
+    Console().print(table(table_rows))
     return 0
+
+
+def table(table_rows: list[dict]) -> Table:
+    """Readable at 80 columns: the counts and the method names are never wrapped; the loop's
+    header wraps in what is left."""
+    out = Table(title="float operations in the compiled shaders (SPIR-V), per iteration of "
+                "each loop and per pixel outside the loops", box=box.SIMPLE_HEAD,
+                collapse_padding=True, pad_edge=False)
+    out.add_column("method", no_wrap=True)
+    out.add_column("loop", ratio=1, min_width=10, overflow="fold")
+    for column in ops.COLUMNS:
+        out.add_column(_SHORT.get(column, column), justify="right", no_wrap=True)
+    for row in table_rows:
+        loop = (f"{'  ' * max(row['depth'] - 1, 0)}{short_label(row['loop'])} "
+                f"(line {row['line']})" if row["loop"] else "per pixel")
+        out.add_row(row["method"], loop, *(str(row[column]) for column in ops.COLUMNS))
+    return out

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..render import BACKENDS, RenderResult, render
-from ..render.output import aov_paths, save_result
+from ..render.output import IMAGE_SUFFIXES, aov_paths, save_result
 from ._common import (
     add_material_options,
     add_method_options,
@@ -13,16 +13,20 @@ from ._common import (
     check_method,
     check_output,
     load_material,
+    material_label,
     method_params,
+    prepare_method,
     progress_bar,
     scene_from_args,
 )
 
 EXAMPLE = """examples:
   reliefkit render --material bricks --method iterative --view 75 --azimuth 30 -o out.png
-  reliefkit render --material rock_height.png --method pom --layers 64 --shadows soft -o pom.png
+  reliefkit render --material rock_height.png --albedo rock_color.jpg --method pom \\
+      --layers 64 --shadows soft -o pom.exr
   reliefkit render --method iterative --max-iterations 32 --reference-plane top --error -o i.png
-"""
+Without -o the image goes to ./render-MATERIAL-METHOD-VIEW.png (render-bricks-iterative-60.png)."""
+
 
 
 def add_parser(sub) -> None:
@@ -30,16 +34,18 @@ def add_parser(sub) -> None:
         "render",
         help="render a material with one displacement method",
         description="Render a relief material on a plane or a cylinder with one displacement "
-        "method, lit by the paper's Blinn model; write a PNG (sRGB) or .npy (linear) image and "
-        "optionally its AOVs (uv, depth, fetches, iterations, converged, ...) as .npy files.",
+        "method, lit by the paper's Blinn model; write a PNG or JPEG (sRGB), an OpenEXR or "
+        ".npy (linear float32) image and optionally its AOVs (uv, depth, fetches, iterations, "
+        "converged, ...) as .npy files.",
         epilog=EXAMPLE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("-o", "--output", required=True, metavar="FILE",
-                        help="output image, .png (sRGB) or .npy (linear float32)")
+    parser.add_argument("-o", "--output", metavar="FILE",
+                        help="output image: .png or .jpg (sRGB), .exr or .npy (linear float32) "
+                        "(default ./render-MATERIAL-METHOD-VIEW.png)")
     parser.add_argument("--force", action="store_true", help="overwrite existing outputs")
     parser.add_argument("--bits", type=int, choices=(8, 16), default=8,
-                        help="PNG bits per channel (default 8)")
+                        help="PNG bits per channel (default 8; JPEG is always 8, EXR float)")
     parser.add_argument("--aovs", action="store_true",
                         help="also write every AOV beside the image (OUT.uv.npy, OUT.depth.npy…)")
     parser.add_argument("--error", action="store_true",
@@ -47,7 +53,7 @@ def add_parser(sub) -> None:
     parser.add_argument("--backend", choices=tuple(BACKENDS), default="cpu",
                         help="renderer (default cpu, the reference)")
     add_material_options(parser)
-    add_scene_options(parser, view=45.0)
+    add_scene_options(parser)
     add_method_options(parser)
     parser.set_defaults(func=run)
 
@@ -62,19 +68,34 @@ def describe(result) -> str:
         if "mean_error" in stats:
             parts.append(f"mean error {stats['mean_error']:.3f} texels, "
                          f"{100 * stats['share_over_1']:.2f}% > 1 texel")
+    parts.append(timing(result.seconds))
     return "; ".join(parts)
+
+
+def timing(seconds: dict[str, float]) -> str:
+    """Trace time, with the precomputation and first-call compilation apart."""
+    text = f"trace {seconds.get('trace', float('nan')):.3f} s"
+    extras = [f"{name} {seconds[name]:.3f} s" for name in ("precompute", "compile")
+              if seconds.get(name, 0.0) >= 0.0005]
+    return text + (f" ({', '.join(extras)} apart)" if extras else "")
+
+
+def default_output(args: argparse.Namespace) -> str:
+    return f"render-{material_label(args.material)}-{args.method}-{args.view:g}.png"
 
 
 def run(args: argparse.Namespace) -> int:
     method = check_method(args.method)
     params = method_params(args, method)
-    output = check_output(args.output, force=args.force, suffixes=(".png", ".npy"))
+    output = check_output(args.output or default_output(args), force=args.force,
+                          suffixes=IMAGE_SUFFIXES)
     if args.aovs:
         names = [n for n in RenderResult.AOV_NAMES if args.error or n != "error"]
         for path in aov_paths(output, names).values():
             check_output(path, force=args.force, suffixes=(".npy",))
     scene = scene_from_args(args)
     material = load_material(args)
+    prepare_method(method, material, params)
     with progress_bar(f"rendering {method}", total=1) as advance:
         result = render(scene, material, method, backend=args.backend,
                         reference=args.reference_plane, scale=args.scale, shadows=args.shadows,

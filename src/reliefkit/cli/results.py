@@ -22,18 +22,31 @@ def add_parser(sub) -> None:
         description="Print or write the rows of a results database made by `reliefkit sweep`.",
         epilog=EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("database", metavar="DB")
-    parser.add_argument("--format", choices=("csv", "json"), default="csv")
-    parser.add_argument("-o", "--output", help="write to this file (default: standard output)")
+    parser.add_argument("database", metavar="DB",
+                        help="the results database (SQLite) written by `reliefkit sweep -o DB`")
+    parser.add_argument("--format", choices=("csv", "json"), default="csv",
+                        help="csv (one header line, one row per cell) or json (a list of "
+                        "objects); default csv")
+    parser.add_argument("-o", "--output", metavar="FILE",
+                        help="write to this file (default: standard output)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing output")
-    parser.add_argument("--method", action="append", default=[])
-    parser.add_argument("--material", action="append", default=[])
-    parser.add_argument("--theta", action="append", default=[], type=float)
-    parser.add_argument("--scale", action="append", default=[], type=float)
-    parser.add_argument("--reference-plane", action="append", default=[], dest="reference")
-    parser.add_argument("--where", action="append", default=[], metavar="COLUMN=VALUE",
-                        help="any column equal to a value (repeatable)")
-    parser.add_argument("--columns", help="comma-separated columns to export (default: all)")
+    filters = parser.add_argument_group(
+        "filters", "each repeatable; a row is kept when it matches one of the values given "
+        "for every option used")
+    filters.add_argument("--method", action="append", default=[], metavar="NAME",
+                         help="a method name (e.g. pom)")
+    filters.add_argument("--material", action="append", default=[], metavar="NAME",
+                         help="a material as the sweep named it (built-in name or path)")
+    filters.add_argument("--theta", action="append", default=[], type=float, metavar="DEG",
+                         help="a view angle θ in degrees")
+    filters.add_argument("--scale", action="append", default=[], type=float, metavar="S",
+                         help="a relief depth s")
+    filters.add_argument("--reference-plane", action="append", default=[], dest="reference",
+                         metavar="PLANE", help="bottom, top or middle")
+    filters.add_argument("--where", action="append", default=[], metavar="COLUMN=VALUE",
+                         help="any column equal to a value")
+    parser.add_argument("--columns", metavar="A,B,...",
+                        help="comma-separated columns to export (default: all)")
     parser.set_defaults(func=run)
 
 

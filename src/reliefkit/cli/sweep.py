@@ -6,10 +6,11 @@ import argparse
 from pathlib import Path
 
 from . import CLIError
+from ._common import add_deprecated_alias
 
 EXAMPLE = """examples:
   reliefkit sweep -o results.db --method pom --method "iterative max_iterations=1:64:*2" \\
-      --material bricks --theta 30:85:5 --scale 0.05,0.1 --resolution 128
+      --material bricks --theta 30:85:5 --scale 0.05,0.1 --resolution 128 --texture-size 256
   reliefkit sweep -o results.db --spec sweep.toml --workers 2
   reliefkit sweep -o results.db --spec sweep.toml --scheduler tcp://10.0.0.5:8786
 
@@ -36,12 +37,15 @@ def add_parser(sub) -> None:
                         help="built-in name, height-map file or material folder (repeatable)")
     parser.add_argument("--theta", action="append", default=[], help="view angles, degrees")
     parser.add_argument("--phi", action="append", default=[], help="azimuths (default 30)")
-    parser.add_argument("--scale", action="append", default=[], help="relief depths (0.1)")
+    parser.add_argument("--scale", action="append", default=[],
+                        help="relief depths (default: each material's own)")
     parser.add_argument("--reference-plane", action="append", default=[], dest="reference",
                         help="bottom, top, middle (default bottom)")
     parser.add_argument("--resolution", action="append", default=[],
                         help="rays per side of the start-point grid (default 128)")
-    parser.add_argument("--size", type=int, help="built-in material size in texels")
+    parser.add_argument("--texture-size", type=int, metavar="N",
+                        help="built-in material size in texels (default 512)")
+    add_deprecated_alias(parser, "--size", "--texture-size", "texture_size", type=int)
     parser.add_argument("--images", action=argparse.BooleanOptionalAction, default=None,
                         help="render each cell and compare it with the supersampled "
                         "exact-shaded reference: PSNR, SSIM, FLIP (default: on; --no-images "
@@ -50,7 +54,10 @@ def add_parser(sub) -> None:
                         "cores; 1 = in this process)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="run the cells on this Dask distributed scheduler")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="progress on stderr (default: only when stderr is a terminal; "
+                        "--progress prints a line per cell to a log)")
+    parser.add_argument("--quiet", action="store_true", help="no progress (--no-progress)")
     parser.set_defaults(func=run)
 
 
@@ -60,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     grid_options = [args.method, args.material, args.theta, args.phi, args.scale,
                     args.reference, args.resolution]
     if args.spec:
-        if any(grid_options) or args.size is not None or args.images is not None:
+        if any(grid_options) or args.texture_size is not None or args.images is not None:
             raise CLIError("--spec holds the whole grid: give no grid options beside it")
         if not Path(args.spec).is_file():
             raise CLIError(f"no sweep file {args.spec}")
@@ -74,15 +81,16 @@ def run(args: argparse.Namespace) -> int:
             raise CLIError("give at least one --theta (or --spec FILE)")
         spec = spec_from_args(methods=args.method, materials=args.material, theta=args.theta,
                               phi=args.phi, scale=args.scale, reference=args.reference,
-                              resolution=args.resolution, size=args.size,
+                              resolution=args.resolution, size=args.texture_size,
                               images=args.images is not False)
     if args.workers is not None and args.workers < 1:
         raise CLIError(f"--workers must be at least 1, got {args.workers}")
     output = Path(args.output)
     if output.is_dir():
         raise CLIError(f"{output} is a folder; give a database file name")
+    progress = False if args.quiet else args.progress
     summary = run_sweep(spec, output, workers=args.workers, scheduler=args.scheduler,
-                        progress=not args.quiet)
+                        progress=progress)
     print(f"{summary.computed} cells measured, {summary.skipped} already stored, "
           f"{summary.total} in the grid ({summary.seconds:.1f} s) → {output}")
     return 0

@@ -8,13 +8,20 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from .. import materials
+from ..methods.rays import REFERENCE_PLANES
+from ..scene import DEFAULT_VIEW
 from . import CLIError
+from ._common import add_deprecated_alias
 
 EXAMPLE = """examples:
   reliefkit turntable --material bricks --method offset_limiting --method iterative \\
-      --theta 60 -o bricks.gif
+      --view 60 -o bricks.gif
   reliefkit turntable --material sine --method parallax --frames 48 -o sine.mp4
-The exact reference is always shown on the right and scores 0 swimming."""
+The exact reference is always shown on the right and scores 0 swimming; each panel of the
+animation is labelled with its method."""
+#: the methods shown when none is named
+DEFAULT_METHODS = ("offset_limiting", "iterative")
 
 
 def add_parser(sub) -> None:
@@ -26,31 +33,47 @@ def add_parser(sub) -> None:
         "exact, as an animated GIF or an MP4.",
         epilog=EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--material", default="bricks")
-    parser.add_argument("--method", action="append", default=[],
-                        help="method to show (repeatable; default: offset_limiting, iterative)")
-    parser.add_argument("--theta", type=float, default=60.0, help="angle from the normal")
-    parser.add_argument("--frames", type=int, default=24)
-    parser.add_argument("--scale", type=float, help="relief depth (default: the material's)")
-    parser.add_argument("--size", type=int, default=128, help="material size in texels")
-    parser.add_argument("--image-size", type=int, default=128, help="pixels per side")
-    parser.add_argument("--reference-plane", default="bottom", dest="reference")
-    parser.add_argument("--fps", type=float, default=12.0)
-    parser.add_argument("-o", "--output", help="animation to write (.gif or .mp4)")
+    parser.add_argument("--material", default=materials.DEFAULT, metavar="NAME|FILE|DIR",
+                        help=f"a built-in ({', '.join(materials.names())}), a height-map file "
+                        f"or a material folder (default {materials.DEFAULT})")
+    parser.add_argument("--method", action="append", default=[], metavar="NAME",
+                        help="method to show (repeatable; default: "
+                        f"{', '.join(DEFAULT_METHODS)})")
+    parser.add_argument("--view", type=float, default=DEFAULT_VIEW, metavar="DEG",
+                        help=f"the orbit's angle θ from the normal, [0, 90) (default "
+                        f"{DEFAULT_VIEW:g})")
+    add_deprecated_alias(parser, "--theta", "--view", "view", type=float)
+    parser.add_argument("--frames", type=int, default=24, metavar="N",
+                        help="frames over one full turn (default 24)")
+    parser.add_argument("--scale", type=float, metavar="S",
+                        help="relief depth s (default: the material's own)")
+    parser.add_argument("--texture-size", type=int, default=128, metavar="N",
+                        help="built-in material size in texels (default 128)")
+    parser.add_argument("--size", type=int, default=128, metavar="N", dest="image_size",
+                        help="pixels per side of each panel (default 128)")
+    add_deprecated_alias(parser, "--image-size", "--size", "image_size", type=int)
+    parser.add_argument("--reference-plane", default="bottom", dest="reference",
+                        choices=tuple(REFERENCE_PLANES),
+                        help="where the polygon sits in the relief volume (default bottom)")
+    parser.add_argument("--fps", type=float, default=12.0,
+                        help="frames per second of the animation (default 12)")
+    parser.add_argument("-o", "--output", metavar="FILE",
+                        help="animation to write, .gif or .mp4 (default: none, the table only)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing output")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..evaluate import motion
+    from ..evaluate.spec import check_material
 
-    methods = args.method or ["offset_limiting", "iterative"]
+    methods = args.method or list(DEFAULT_METHODS)
     if args.frames < 2:
         raise CLIError(f"--frames must be at least 2, got {args.frames}")
-    if args.image_size < 8 or args.size < 2:
-        raise CLIError("--image-size must be at least 8 and --size at least 2")
-    if not 0.0 <= args.theta < 90.0:
-        raise CLIError(f"--theta must lie in [0, 90), got {args.theta:g}")
+    if args.image_size < 8 or args.texture_size < 2:
+        raise CLIError("--size must be at least 8 and --texture-size at least 2")
+    if not 0.0 <= args.view < 90.0:
+        raise CLIError(f"--view must lie in [0, 90), got {args.view:g}")
     if args.fps <= 0:
         raise CLIError(f"--fps must be positive, got {args.fps:g}")
     output = Path(args.output) if args.output else None
@@ -61,23 +84,25 @@ def run(args: argparse.Namespace) -> int:
             raise CLIError(f"{output} exists (use --force to overwrite)")
         if not output.parent.is_dir():
             raise CLIError(f"folder {output.parent} does not exist")
-    from ..evaluate.sweep import check_material
-
     check_material(args.material)
-    table = Table(title=f"swimming on {args.material}, θ = {args.theta:g}°, "
-                  f"{args.frames} frames")
+    material = args.material
+    if materials.is_builtin(material) and not Path(material).exists():
+        material = materials.canonical(material)
+    table = Table(title=f"swimming on {material}, θ = {args.view:g}°, {args.frames} frames")
     for column in ("method", "swimming (texels)", "jitter (texels/frame)", "mean error"):
         table.add_column(column)
     for name in [*methods, "exact"]:
-        found = motion.swimming(args.material, name, theta=args.theta, frames=args.frames,
-                                scale=args.scale, size=args.size, reference=args.reference)
+        found = motion.swimming(material, name, theta=args.view, frames=args.frames,
+                                scale=args.scale, size=args.texture_size,
+                                reference=args.reference)
         table.add_row(name, f"{found.swimming:.3f}", f"{found.jitter:.3f}",
                       f"{found.error_mean:.3f}")
     Console(soft_wrap=True).print(table)
     if output is not None:
-        frames = motion.turntable_frames(args.material, [*methods, "exact"], theta=args.theta,
-                                         frames=args.frames, scale=args.scale, size=args.size,
-                                         image_size=args.image_size, reference=args.reference)
+        frames = motion.turntable_frames(material, [*methods, "exact"], theta=args.view,
+                                         frames=args.frames, scale=args.scale,
+                                         size=args.texture_size, image_size=args.image_size,
+                                         reference=args.reference)
         motion.save_animation(output, frames, fps=args.fps)
         print(f"turntable ({', '.join(methods)} | exact) → {output}")
     return 0

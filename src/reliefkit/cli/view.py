@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .. import methods as registry
+from ..scene import DEFAULT_AZIMUTH, DEFAULT_VIEW
 from ._common import add_material_options, load_material, parse_size
 
 
@@ -20,10 +21,12 @@ def add_parser(sub) -> None:
     add_material_options(parser)
     parser.add_argument("--method", default="iterative", choices=registry.names(),
                         help="the method shown first (default iterative)")
-    parser.add_argument("--view", type=float, default=60.0, metavar="DEG",
-                        help="view angle θ from the normal (default 60)")
-    parser.add_argument("--azimuth", type=float, default=30.0, metavar="DEG")
-    parser.add_argument("--size", default="640x480", metavar="WxH", help="window size")
+    parser.add_argument("--view", type=float, default=DEFAULT_VIEW, metavar="DEG",
+                        help=f"view angle θ from the normal (default {DEFAULT_VIEW:g})")
+    parser.add_argument("--azimuth", type=float, default=DEFAULT_AZIMUTH, metavar="DEG",
+                        help=f"view azimuth φ (default {DEFAULT_AZIMUTH:g})")
+    parser.add_argument("--size", default="640x480", metavar="WxH",
+                        help="window size (default 640x480)")
     parser.add_argument("--screenshot", metavar="FILE.png",
                         help="save the first frame, read back from the window, as a PNG")
     parser.add_argument("--frames", type=int, default=None, metavar="N",

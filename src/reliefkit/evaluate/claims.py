@@ -32,9 +32,10 @@ from typing import Any
 
 import numpy as np
 
+from .. import _progress
 from .. import methods as registry
 from . import metrics
-from .sweep import load_field, start_points
+from .inputs import load_field, start_points
 
 PEERS: tuple[str, ...] = ("pom", "relief", "secant", "cone")
 #: the fixed layer (or iteration) counts DESIGN §4 compares at
@@ -147,11 +148,6 @@ class Bench:
         return (min(reaching, key=lambda r: r["fetches_mean"]) if reaching else None), rows
 
 
-def _progress(enabled: bool):
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    disable=not enabled, transient=True)
 
 
 def _label(row: dict[str, Any] | None) -> str:
@@ -303,7 +299,7 @@ def claim_cost(bench: Bench, materials: Sequence[str], thetas: Sequence[float],
 def evaluate_claims(materials: Sequence[str] | None = None, *,
                     thetas: Sequence[float] = CLAIM_THETAS, scales: Sequence[float] = (0.1,),
                     size: int = 128, resolution: int = 64, image_size: int = 64,
-                    phi: float = 30.0, progress: bool = True) -> list[Claim]:
+                    phi: float = 30.0, progress: bool | None = None) -> list[Claim]:
     """Measure the paper's four claims on ``materials`` (default: every built-in).
 
     Parameters
@@ -320,8 +316,8 @@ def evaluate_claims(materials: Sequence[str] | None = None, *,
         Pixels per side of the rendered images of claim 3 (the reference is supersampled).
     phi : float
         Azimuth, degrees.
-    progress : bool
-        Show a progress bar.
+    progress : bool, optional
+        Progress on stderr: None (default) only on a terminal, True always, False never.
 
     Returns
     -------
@@ -345,11 +341,10 @@ def evaluate_claims(materials: Sequence[str] | None = None, *,
             raise ValueError(f"scale must be positive, got {scale!r}")
     bench = Bench(size=size, resolution=resolution, phi=phi)
     cases = len(names) * len(thetas) * len(scales)
-    with _progress(progress) as bar:
-        task = bar.add_task("claims", total=3 * cases)
+    with _progress.progress("claims", 3 * cases, enabled=progress) as advance:
 
         def tick() -> None:
-            bar.advance(task)
+            advance()
 
         return [
             claim_ops(),
@@ -367,7 +362,7 @@ def target_table(materials: Sequence[str] | None = None, *,
                  thetas: Sequence[float] = TARGET_THETAS,
                  scales: Sequence[float] = TARGET_SCALES, size: int = 256,
                  resolution: int = 128, phi: float = 30.0, method: str = "iterative_robust",
-                 progress: bool = True) -> list[dict[str, Any]]:
+                 progress: bool | None = None) -> list[dict[str, Any]]:
     """Per material × angle × scale: ``method`` (default ``iterative_robust``) at its defaults
     against the cheapest peer setting reaching 1 % (DESIGN §4's one target).
 
@@ -386,8 +381,8 @@ def target_table(materials: Sequence[str] | None = None, *,
         raise ValueError(f"none of the peers {', '.join(PEERS)} is registered")
     bench = Bench(size=size, resolution=resolution, phi=phi)
     rows = []
-    with _progress(progress) as bar:
-        task = bar.add_task("target", total=len(names) * len(thetas) * len(scales))
+    with _progress.progress("target", len(names) * len(thetas) * len(scales),
+                            enabled=progress) as advance:
         for material in names:
             for scale in scales:
                 for theta in thetas:
@@ -415,5 +410,5 @@ def target_table(materials: Sequence[str] | None = None, *,
                         "iterative_top_fetches": top["fetches_mean"],
                         "peers_missing": ", ".join(missing),
                     })
-                    bar.advance(task)
+                    advance()
     return rows

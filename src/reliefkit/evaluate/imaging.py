@@ -14,14 +14,13 @@ al. 2020 (FLIP).
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from . import metrics
-
-if TYPE_CHECKING:
-    from .sweep import Cell
+from .inputs import load_material
+from .spec import Cell
 
 #: samples per pixel side of the reference (4×4 as the evaluation issue suggests)
 SUPERSAMPLE = 4
@@ -57,7 +56,6 @@ def reference_image(material: str, size: int | None, theta: float, phi: float, s
                     image_size: int, factor: int) -> np.ndarray:
     """The exact-shaded image, ``factor``² samples per pixel, linear RGB (cached per process)."""
     from ..render import render
-    from .sweep import load_material
 
     result = render(scene_for(theta, phi, image_size, factor), load_material(material, size),
                     "exact", scale=scale)
@@ -90,7 +88,6 @@ def measure_images(cell: Cell, *, image_size: int | None = None,
     method's image, the reference and their difference.
     """
     from ..render import render
-    from .sweep import load_material
 
     size = cell.resolution if image_size is None else image_size
     if size < 8:

@@ -31,8 +31,8 @@ import numpy as np
 
 from .. import methods as registry
 from .._atomic import atomic_path
+from .inputs import load_field, load_material, start_points
 from .report import readable
-from .sweep import load_field, load_material, start_points
 
 FORMATS: tuple[str, ...] = (".gif", ".mp4")
 
@@ -127,14 +127,35 @@ def swimming(material: str, method: str, *, theta: float = 60.0, frames: int = 2
     return Swimming(method, float(theta), int(frames), swim, jitter, error_mean)
 
 
+#: pixels of the strip above each panel that names its method
+LABEL_HEIGHT = 14
+
+
+def label_strip(text: str, width: int, height: int = LABEL_HEIGHT) -> np.ndarray:
+    """``text`` in dark grey, centred on a white strip (height, width, 3) uint8; cut at the
+    right edge where the panel is narrower than the text."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    font = ImageFont.load_default(size=max(8, height - 3))
+    strip = Image.new("RGB", (width, height), (255, 255, 255))
+    draw = ImageDraw.Draw(strip)
+    left, top, right, bottom = draw.textbbox((0, 0), text, font=font)
+    x = max(0, (width - (right - left)) // 2) - left
+    y = (height - (bottom - top)) // 2 - top
+    draw.text((x, y), text, fill=(40, 40, 40), font=font)
+    return np.asarray(strip, dtype=np.uint8)
+
+
 def turntable_frames(material: str, methods: list[str], *, theta: float = 60.0,
                      frames: int = 24, scale: float | None = None, size: int | None = 128,
-                     image_size: int = 128, reference: str = "bottom", phi0: float = 0.0
-                     ) -> list[np.ndarray]:
+                     image_size: int = 128, reference: str = "bottom", phi0: float = 0.0,
+                     labels: bool = True) -> list[np.ndarray]:
     """Rendered turntable frames, the methods side by side (left to right), sRGB uint8.
 
     Each method renders at its defaults with the standard scene (``make_scene``) orbiting the
-    plane; put ``exact`` among ``methods`` to show the reference beside the others.
+    plane; put ``exact`` among ``methods`` to show the reference beside the others. With
+    ``labels`` each panel has its method's name in a strip of :data:`LABEL_HEIGHT` pixels above
+    it (the frames are that much taller than ``image_size``).
     """
     from ..render import render
     from ..render.output import quantize
@@ -146,12 +167,16 @@ def turntable_frames(material: str, methods: list[str], *, theta: float = 60.0,
         registry.get(name)
     found = load_material(material, size)
     s = float(scale if scale is not None else found.default_scale)
+    heads = [label_strip(name, image_size) for name in methods] if labels else None
     out = []
     for phi in orbit_azimuths(frames, phi0):
         scene = scene_for(theta, float(phi), image_size)
         panels = [quantize(render(scene, found, name, reference=reference, scale=s).image)
                   for name in methods]
-        gap = np.full((image_size, 2, 3), 255, dtype=np.uint8)
+        if heads is not None:
+            panels = [np.concatenate([head, panel], axis=0)
+                      for head, panel in zip(heads, panels, strict=True)]
+        gap = np.full((panels[0].shape[0], 2, 3), 255, dtype=np.uint8)
         row = [panels[0]]
         for panel in panels[1:]:
             row += [gap, panel]

@@ -183,17 +183,22 @@ class SweepSpec:
     materials: list[str]
     thetas: list[float]
     phis: list[float] = field(default_factory=lambda: [30.0])
-    scales: list[float] = field(default_factory=lambda: [0.1])
+    #: relief depths; empty: each material's own ``default_scale``
+    scales: list[float] = field(default_factory=list)
     references: list[str] = field(default_factory=lambda: ["bottom"])
     resolutions: list[int] = field(default_factory=lambda: [128])
     size: int | None = None
     images: bool = True
 
+    def __post_init__(self) -> None:
+        # an old built-in name is translated once, here, not in every worker
+        self.materials = [_canonical_material(m) for m in self.materials]
+
     def validate(self) -> None:
         """A ``ValueError`` naming the first problem: unknown names, empty axes, bad ranges."""
         for name, axis in (("methods", self.methods), ("materials", self.materials),
                            ("view angles", self.thetas), ("azimuths", self.phis),
-                           ("scales", self.scales), ("reference planes", self.references),
+                           ("reference planes", self.references),
                            ("resolutions", self.resolutions)):
             if not axis:
                 raise ValueError(f"empty grid: no {name}")
@@ -229,14 +234,16 @@ class SweepSpec:
         the same ``exact`` reference (a worker computes it once)."""
         self.validate()
         out: dict[str, Cell] = {}
-        for material, scale, theta, phi, resolution, reference, grid in itertools.product(
-                self.materials, self.scales, self.thetas, self.phis, self.resolutions,
-                self.references, self.methods):
-            for params in grid.settings():
-                cell = Cell(grid.name, tuple(sorted(params.items())), material, self.size,
-                            float(theta), float(phi), float(scale), reference, int(resolution),
-                            self.images)
-                out.setdefault(cell.key, cell)
+        for material in self.materials:
+            scales = self.scales or [material_scale(material)]
+            for scale, theta, phi, resolution, reference, grid in itertools.product(
+                    scales, self.thetas, self.phis, self.resolutions, self.references,
+                    self.methods):
+                for params in grid.settings():
+                    cell = Cell(grid.name, tuple(sorted(params.items())), material, self.size,
+                                float(theta), float(phi), float(scale), reference,
+                                int(resolution), self.images)
+                    out.setdefault(cell.key, cell)
         return list(out.values())
 
     def to_dict(self) -> dict[str, Any]:
@@ -245,7 +252,7 @@ class SweepSpec:
             "methods": [{"name": g.name, "params": {k: list(v) for k, v in g.params}}
                         for g in self.methods],
             "materials": self.materials, "theta": self.thetas, "phi": self.phis,
-            "scale": self.scales, "reference": self.references,
+            "scale": self.scales or "each material's own", "reference": self.references,
             "resolution": self.resolutions, "size": self.size, "images": self.images,
         }
 
@@ -276,7 +283,7 @@ class SweepSpec:
             materials=_names(data.get("materials", [])),
             thetas=parse_values(data.get("theta", []), what="view angle"),
             phis=parse_values(data.get("phi", [30.0]), what="azimuth"),
-            scales=parse_values(data.get("scale", [0.1]), what="scale"),
+            scales=parse_values(data.get("scale", []), what="scale"),
             references=_names(data.get("reference", ["bottom"])),
             resolutions=parse_values(data.get("resolution", [128]), what="resolution"),
             size=size,
@@ -306,6 +313,23 @@ def _names(items: Any) -> list[str]:
 
 
 
+def _canonical_material(material: str) -> str:
+    from .. import materials
+
+    if not Path(material).exists() and materials.is_builtin(material):
+        return materials.canonical(material)
+    return material
+
+
+def material_scale(material: str) -> float:
+    """The relief depth a material is meant for: a built-in's own, a file's default."""
+    from .. import materials
+
+    if not Path(material).exists() and materials.is_builtin(material):
+        return materials.builtin_scale(material)
+    return materials.io.FILE_SCALE
+
+
 def check_material(material: str) -> None:
     """A ``ValueError`` unless ``material`` is a built-in name or an existing file or folder."""
     from .. import materials
@@ -313,7 +337,7 @@ def check_material(material: str) -> None:
     if Path(material).exists():
         return
     names = list(materials.names())
-    if material not in names:
+    if not materials.is_builtin(material):
         raise ValueError(f"unknown material {material!r} (valid: {', '.join(names)}, "
                          "or a height-map file or material folder)")
 
@@ -335,7 +359,7 @@ def spec_from_args(*, methods: Sequence[str], materials: Sequence[str], theta: S
         materials=_names(materials),
         thetas=values(theta, "view angle", []),
         phis=values(phi, "azimuth", [30.0]),
-        scales=values(scale, "scale", [0.1]),
+        scales=values(scale, "scale", []),
         references=_names(reference) if reference else ["bottom"],
         resolutions=values(resolution, "resolution", [128]),
         size=size,

@@ -39,10 +39,11 @@ from typing import Any
 
 import numpy as np
 
+from .. import _progress
 from .. import methods as registry
-from ..materials.field import HeightField
-from . import metrics
+from . import imaging, metrics
 from .executors import make_executor
+from .inputs import load_field, load_material, start_points
 from .spec import (  # noqa: F401  (the grid's names, re-exported for one import place)
     MAX_RESOLUTION,
     Cell,
@@ -58,37 +59,7 @@ from .store import ResultStore, now, pack_maps
 MAX_MAP_RESOLUTION = 256
 TRUTH = "exact"
 
-# --- materials --------------------------------------------------------------------------------
-
-
-@lru_cache(maxsize=8)
-def load_material(material: str, size: int | None) -> Any:
-    """The material object for a built-in name or a path (cached per process)."""
-    from .. import materials
-
-    if Path(material).exists():
-        from ..materials import io as material_io
-
-        return material_io.load_material(material)
-    return materials.builtin(material, size=size) if size else materials.builtin(material)
-
-
-def load_field(material: str, size: int | None) -> HeightField:
-    """The height field of a material (built-in name or path)."""
-    found = load_material(material, size)
-    if isinstance(found, HeightField):
-        return found
-    return found.height
-
-
 # --- one cell ---------------------------------------------------------------------------------
-
-
-def start_points(resolution: int) -> np.ndarray:
-    """A ``resolution``² grid of start points over one tile, shape (R, R, 2), row = v."""
-    centres = (np.arange(resolution) + 0.5) / resolution
-    u, v = np.meshgrid(centres, centres)
-    return np.stack([u, v], axis=-1)
 
 
 @lru_cache(maxsize=4)
@@ -110,9 +81,10 @@ def measure(cell: Cell) -> dict[str, Any]:
     params = dict(cell.params)
     truth = _truth(cell.material, cell.size, cell.theta, cell.phi, cell.scale, cell.resolution,
                    cell.reference)
-    # warm-up on one ray: the kernel's compile (or cache load) and the method's precomputation
-    # are not part of the per-frame time
-    registry.trace(cell.method, field_, uv[:1, :1], view, scale=cell.scale,
+    # warm-up on two rays: the kernel's compile (or cache load) and the method's precomputation
+    # are not part of the per-frame time (one ray would compile numba's contiguous variant of
+    # the column slices, not the strided one the full trace runs)
+    registry.trace(cell.method, field_, uv[:1, :2], view, scale=cell.scale,
                    reference=cell.reference, **params)
     start = time.perf_counter()
     hits = registry.trace(cell.method, field_, uv, view, scale=cell.scale,
@@ -143,8 +115,6 @@ def measure(cell: Cell) -> dict[str, Any]:
         })
     images: dict[str, bytes] = {}
     if cell.images:
-        from . import imaging
-
         image_row, images = imaging.measure_images(cell)
         row.update(image_row)
     return {"row": row, "maps": maps, "images": images}
@@ -176,7 +146,7 @@ class SweepSummary:
 
 
 def run_sweep(spec: SweepSpec, database: str | os.PathLike[str], *, workers: int | None = None,
-              scheduler: Any = None, progress: bool = True,
+              scheduler: Any = None, progress: bool | None = None,
               on_cell: Callable[[Cell, dict[str, Any]], None] | None = None) -> SweepSummary:
     """Run every cell of ``spec`` not yet in ``database``, storing each as it finishes.
 
@@ -190,8 +160,9 @@ def run_sweep(spec: SweepSpec, database: str | os.PathLike[str], *, workers: int
         Local worker processes (default: all cores; 1 runs in this process).
     scheduler : str or distributed.Client, optional
         A Dask scheduler address: run the cells on that cluster instead.
-    progress : bool
-        Show a rich progress bar.
+    progress : bool, optional
+        Progress on stderr: None (default) only when stderr is a terminal, True always (one
+        line per cell without a terminal), False never.
     on_cell : callable, optional
         Called with each stored cell and its row (after the row is committed).
 
@@ -199,8 +170,16 @@ def run_sweep(spec: SweepSpec, database: str | os.PathLike[str], *, workers: int
     -------
     SweepSummary
         How many cells the grid has, how many were already stored, how many were computed.
+
+    Raises
+    ------
+    ValueError
+        A bad grid or a material that cannot be loaded, before the database is created.
     """
     cells = spec.cells()
+    for material in spec.materials:  # a broken file fails here, not in a worker
+        if Path(material).exists():
+            load_material(material, spec.size)
     begun = time.perf_counter()
     with ResultStore(database) as store:
         done = store.keys()
@@ -208,29 +187,13 @@ def run_sweep(spec: SweepSpec, database: str | os.PathLike[str], *, workers: int
         store.start_run(spec.to_dict(), software_versions(), len(cells), len(cells) - len(todo))
         executor = make_executor(workers, scheduler)
         computed = 0
-        bar = _progress(progress, len(todo))
-        with bar:
-            task = bar.add_task("sweep", total=len(todo))
+        with _progress.progress("sweep", len(todo), enabled=progress,
+                                transient=False) as advance:
             for cell, result in executor.run(measure, todo):
                 store.add(result["row"], result["maps"], result["images"])
                 computed += 1
-                bar.update(task, advance=1, description=cell.label)
+                advance(cell.label)
                 if on_cell is not None:
                     on_cell(cell, result["row"])
     return SweepSummary(len(cells), len(cells) - len(todo), computed,
                         time.perf_counter() - begun)
-
-
-def _progress(enabled: bool, total: int):
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TimeElapsedColumn(), TimeRemainingColumn(), disable=not enabled or total == 0,
-                    transient=False)

@@ -4,15 +4,17 @@
 gives the rows a listing prints without generating anything. ``DEFAULT`` is the material used
 when none is named.
 
-The photographs ``brick``, ``gravel`` and ``grass`` ship inside scikit-image
-(``skimage.data``; CC0, nothing is downloaded). They are grey images, used as height maps
-(brighter = higher, except ``brick``, whose light mortar is inverted into the joints; stretched
-between their 1st and 99th percentiles). They are not periodic: reliefkit makes them tile
-seamlessly under wrap addressing by keeping only their periodic component (Moisan's
-periodic-plus-smooth decomposition): every detail of the photo stays where it is, and a smooth
-correction, largest at the borders, removes the jump across the tile edge. (A blend of shifted
-copies doubles the brick joints, and mirroring draws chevrons in the tilted courses of the brick
-photo: both were tried and look worse.)
+The photographs ``brick_photo``, ``gravel_photo`` and ``grass_photo`` ship inside scikit-image
+(``skimage.data``; CC0, nothing is downloaded); their names end in ``_photo`` so that
+``brick_photo`` is not taken for the procedural ``bricks``. Their old names (``brick``,
+``gravel``, ``grass``) still work, with a :class:`reliefkit._notes.Deprecated` warning. They are
+grey images, used as height maps (brighter = higher, except ``brick_photo``, whose light mortar
+is inverted into the joints; stretched between their 1st and 99th percentiles). They are not
+periodic: reliefkit makes them tile seamlessly under wrap addressing by keeping only their
+periodic component (Moisan's periodic-plus-smooth decomposition): every detail of the photo
+stays where it is, and a smooth correction, largest at the borders, removes the jump across the
+tile edge. (A blend of shifted copies doubles the brick joints, and mirroring draws chevrons in
+the tilted courses of the brick photo: both were tried and look worse.)
 
 References
 ----------
@@ -28,6 +30,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .._notes import deprecated
 from . import generators as gen
 from .field import HeightField
 from .material import Material
@@ -182,22 +185,51 @@ _SPECS: dict[str, _Spec] = {
     "text": _Spec(_text, "text engraved in a plate (thin grooves, vertical-ish walls)", 0.05),
     "test_pattern": _Spec(_test_pattern, "checker of height steps and ramps for seeing errors",
                           0.08),
-    "brick": _Spec(_photo("brick", (0.10, 0.04, 0.02), (0.45, 0.40, 0.35), invert=True),
+    "brick_photo": _Spec(_photo("brick", (0.10, 0.04, 0.02), (0.45, 0.40, 0.35), invert=True),
                    "photo of a brick wall (scikit-image, CC0), inverted (dark bricks high), "
                    "made periodic (periodic + smooth decomposition)", 0.05,
                    native_size=512),
-    "gravel": _Spec(_photo("gravel", (0.06, 0.06, 0.06), (0.55, 0.52, 0.48)),
+    "gravel_photo": _Spec(_photo("gravel", (0.06, 0.06, 0.06), (0.55, 0.52, 0.48)),
                     "photo of gravel (scikit-image, CC0), made periodic", 0.05,
                     native_size=512),
-    "grass": _Spec(_photo("grass", (0.02, 0.06, 0.01), (0.25, 0.45, 0.10)),
+    "grass_photo": _Spec(_photo("grass", (0.02, 0.06, 0.01), (0.25, 0.45, 0.10)),
                    "photo of grass (scikit-image, CC0), made periodic", 0.05,
                    native_size=512),
 }
 
 
+#: old names of built-ins -> their names now (accepted with a deprecation warning)
+ALIASES: dict[str, str] = {"brick": "brick_photo", "gravel": "gravel_photo",
+                           "grass": "grass_photo"}
+
+
+def is_builtin(name: str) -> bool:
+    """Whether ``name`` names a built-in, by its name or an old one (:data:`ALIASES`)."""
+    return name in _SPECS or name in ALIASES
+
+
+def canonical(name: str) -> str:
+    """The built-in's name now: an old name (:data:`ALIASES`) is translated with a
+    :class:`~reliefkit._notes.Deprecated` warning; any other name is returned as it is."""
+    if name in ALIASES:
+        new = ALIASES[name]
+        deprecated(f"material {name!r} is now called {new!r} (the old name will be removed)")
+        return new
+    return name
+
+
 def names() -> list[str]:
     """The names of the built-in materials, the default first."""
     return [DEFAULT, *(name for name in _SPECS if name != DEFAULT)]
+
+
+def builtin_scale(name: str) -> float:
+    """The default relief scale of built-in ``name`` (nothing is generated)."""
+    name = canonical(name)
+    if name not in _SPECS:
+        raise ValueError(f"unknown material {name!r}; the built-in materials are: "
+                         + ", ".join(names()))
+    return _SPECS[name].default_scale
 
 
 def describe() -> list[dict[str, object]]:
@@ -221,7 +253,7 @@ def builtin(name: str, *, size: int = 512) -> Material:
     Parameters
     ----------
     name : str
-        One of :func:`names`.
+        One of :func:`names` (or an old name of :data:`ALIASES`, with a warning).
     size : int, optional
         Side of the height map and albedo in texels (default 512; the photos are resampled).
 
@@ -237,6 +269,7 @@ def builtin(name: str, *, size: int = 512) -> Material:
     >>> m.height.shape, m.albedo.shape
     ((32, 32), (32, 32, 3))
     """
+    name = canonical(name)
     if name not in _SPECS:
         raise ValueError(f"unknown material {name!r}; the built-in materials are: "
                          + ", ".join(names()))

@@ -9,11 +9,22 @@ Decoding is left to libraries: PNG through imagecodecs (libpng: every bit depth,
 and alpha), TIFF through tifffile (8/16-bit, 32-bit float), anything else Pillow reads (JPEG,
 BMP, WebP, …) through Pillow. The file's content decides, not its suffix.
 
-Values: 8-bit integers are divided by 255, 16-bit by 65535, 1-bit images give 0 and 1; floats are
-taken as they are and must already lie in [0, 1] unless ``normalize`` is set. Colour images give
-heights as the Rec. 709 luma of the stored values, ``0.2126 R + 0.7152 G + 0.0722 B`` (height maps
-are data, not colour: no sRGB decoding); an alpha channel is ignored unless ``channel="a"``.
-Images larger than :data:`MAX_SIDE` texels on a side are refused before they are decoded.
+Values follow one rule in every format (PNG, TIFF, JPEG, ``.npy``, …), for height, depth and
+colour maps alike:
+
+- *unsigned integers* use their full range: 8-bit values are divided by 255, 16-bit by 65535,
+  32-bit by 2³² − 1, and 1-bit images give 0 and 1 — never stretched;
+- *floats and signed integers* are taken as they are when they lie in [0, 1]; otherwise they are
+  min–max normalised to [0, 1] (a displacement map in world units, a signed array), and a
+  :class:`reliefkit._notes.Note` warning says so with the range found (the command line prints
+  it as one line on stderr). ``normalize="none"`` refuses such a file instead.
+
+Normal maps hold directions, not values: integers and floats in [0, 1] are the usual encoding
+``(n + 1) / 2``; a float map with negative values holds the vectors themselves (normalised, with
+a note). Colour images give heights as the Rec. 709 luma of the stored values,
+``0.2126 R + 0.7152 G + 0.0722 B`` (height maps are data, not colour: no sRGB decoding); an alpha
+channel is ignored unless ``channel="a"``. Images larger than :data:`MAX_SIDE` texels on a side
+are refused before they are decoded.
 """
 
 from __future__ import annotations
@@ -28,14 +39,18 @@ import numpy as np
 import numpy.typing as npt
 
 from .._atomic import atomic_path
+from .._notes import note
 from .field import HeightField
 from .generators import MAX_SIDE
 from .material import Material
 from .normals import Convention, decode_normal_map, encode_normal_map, to_convention
 
-__all__ = ["MAX_SIDE", "NORMALIZE", "linear_to_srgb", "load_height", "load_image_rgb",
+__all__ = ["FILE_SCALE", "MAX_SIDE", "NORMALIZE", "linear_to_srgb", "load_height", "load_image_rgb",
            "load_material", "load_normal_map", "read_image", "save_height", "save_image",
            "save_normal_map", "srgb_to_linear"]
+
+#: the default relief scale of a material loaded from a file or folder
+FILE_SCALE = 0.05
 
 Normalize = Literal["none", "minmax", "percentile"]
 NORMALIZE: tuple[str, ...] = ("none", "minmax", "percentile")
@@ -184,22 +199,37 @@ def _is_array_file(path: Path) -> bool:
         return stream.read(6) == _NPY
 
 
-def _unit_values(array: np.ndarray, path: Path, normalize: str) -> np.ndarray:
-    """Stored values as float64 in the file's scale: integers to [0, 1], floats as they are."""
+def _unit_values(array: np.ndarray) -> np.ndarray:
+    """Stored values as float64: unsigned integers over their full range to [0, 1]; floats and
+    signed integers as they are (checked against [0, 1] by :func:`_in_unit_range`)."""
     if array.dtype == np.bool_:
         return array.astype(np.float64)
-    if array.dtype == np.uint8:
-        return array / 255.0
-    if array.dtype == np.uint16:
-        return array / 65535.0
-    if array.dtype == np.uint32:
-        return array / 4294967295.0
-    if np.issubdtype(array.dtype, np.floating):
+    if np.issubdtype(array.dtype, np.unsignedinteger):
+        return array / float(np.iinfo(array.dtype).max)
+    if np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer):
         return array.astype(np.float64)
-    if np.issubdtype(array.dtype, np.integer) and normalize != "none":
-        return array.astype(np.float64)  # signed integers have no [0, 1] scale: stretched below
-    raise ValueError(f"{path}: cannot read heights from {array.dtype} values "
-                     "(use normalize='minmax' or 'percentile')")
+    raise ValueError(f"cannot read values from {array.dtype} data")
+
+
+def _in_unit_range(values: np.ndarray, path: Path, what: str, normalize: str | None
+                   ) -> np.ndarray:
+    """The one rule for values outside [0, 1]: min–max normalised with a note (``None``, the
+    default), or refused (``"none"``)."""
+    low, high = float(values.min()), float(values.max())
+    if low >= 0.0 and high <= 1.0:
+        return values
+    if normalize == "none":
+        raise ValueError(f"{path}: {what} lie in [{low:g}, {high:g}], outside [0, 1]; "
+                         "pass normalize='minmax' or 'percentile'")
+    note(f"{path}: {what} lie in [{low:g}, {high:g}], outside [0, 1]: min–max normalised to "
+         "[0, 1]", stacklevel=4)
+    return _stretch(values, low, high)
+
+
+def _stretch(values: np.ndarray, low: float, high: float) -> np.ndarray:
+    if high - low <= 0.0:  # a constant image has no range to stretch: it is flat ground
+        return np.zeros_like(values)
+    return np.clip((values - low) / (high - low), 0.0, 1.0)
 
 
 _CHANNELS = {"r": 0, "g": 1, "b": 2}
@@ -228,27 +258,21 @@ def _select_channel(values: np.ndarray, channel: str | int | None, path: Path) -
                      f"got {channel!r}")
 
 
-def _normalized(values: np.ndarray, normalize: str, path: Path) -> np.ndarray:
-    if normalize == "none":
-        low, high = float(values.min()), float(values.max())
-        if low < 0.0 or high > 1.0:
-            raise ValueError(f"{path}: heights lie in [{low:g}, {high:g}], outside [0, 1]; "
-                             "pass normalize='minmax' or 'percentile'")
-        return values
+def _normalized(values: np.ndarray, normalize: str | None, path: Path) -> np.ndarray:
+    if normalize in (None, "none"):
+        return _in_unit_range(values, path, "heights", normalize)
     if normalize == "minmax":
         low, high = float(values.min()), float(values.max())
     else:
         low, high = (float(p) for p in np.percentile(values, PERCENTILES))
-    if high - low <= 0.0:  # a constant image has no range to stretch: it is flat ground
-        return np.zeros_like(values)
-    return np.clip((values - low) / (high - low), 0.0, 1.0)
+    return _stretch(values, low, high)
 
 
 def load_height(
     path: PathLike,
     *,
     depth: bool = False,
-    normalize: Normalize = "none",
+    normalize: Normalize | None = None,
     channel: str | int | None = None,
     addressing: Literal["wrap", "clamp"] = "wrap",
 ) -> HeightField:
@@ -261,10 +285,12 @@ def load_height(
         Pillow reads; or a ``.npy`` array (taken in array order, not flipped).
     depth : bool, optional
         The file is a depth map (1 = deepest): heights are ``1 − d`` (DESIGN §2).
-    normalize : {"none", "minmax", "percentile"}, optional
-        ``none`` (default): values must already be in [0, 1] (integers always are). ``minmax``:
-        stretch min…max to 0…1. ``percentile``: stretch the 1st…99th percentiles to 0…1 and clip.
-        Applied before ``depth``.
+    normalize : {None, "none", "minmax", "percentile"}, optional
+        ``None`` (default): the module's rule — unsigned integers over their full range, other
+        values as they are if in [0, 1], else min–max normalised with a
+        :class:`~reliefkit._notes.Note` warning. ``none``: values outside [0, 1] are an error.
+        ``minmax``: stretch min…max to 0…1. ``percentile``: stretch the 1st…99th percentiles to
+        0…1 and clip. Applied before ``depth``.
     channel : {None, "luma", "r", "g", "b", "a"} or int, optional
         Which channel holds the heights; by default the Rec. 709 luma of a colour image.
     addressing : {"wrap", "clamp"}, optional
@@ -282,10 +308,10 @@ def load_height(
         values outside [0, 1] with ``normalize="none"``.
     """
     path = Path(path)
-    if normalize not in NORMALIZE:
+    if normalize is not None and normalize not in NORMALIZE:
         raise ValueError(f"normalize must be one of {NORMALIZE}, got {normalize!r}")
     array = read_image(path)
-    values = _unit_values(array, path, normalize)
+    values = _unit_values(array)
     values = _select_channel(values, channel, path)
     if not np.all(np.isfinite(values)):
         raise ValueError(f"{path}: heights must be finite (found NaN or infinity)")
@@ -318,8 +344,9 @@ def load_image_rgb(path: PathLike, *, flip_rows: bool = True) -> np.ndarray:
     Parameters
     ----------
     path : str or os.PathLike
-        Any image :func:`read_image` reads. Integer images are taken as sRGB-encoded and decoded;
-        float images (TIFF, ``.npy``) as linear already.
+        Any image :func:`read_image` reads. Unsigned integer images are taken as sRGB-encoded
+        (over their full range) and decoded; float and signed images (TIFF, ``.npy``) as linear
+        already, min–max normalised with a note when they leave [0, 1] (the module's rule).
     flip_rows : bool, optional
         Flip so that row 0 is v ≈ 0 (default, as for heights; a ``.npy`` is never flipped).
 
@@ -330,15 +357,13 @@ def load_image_rgb(path: PathLike, *, flip_rows: bool = True) -> np.ndarray:
     """
     path = Path(path)
     array = read_image(path)
-    if np.issubdtype(array.dtype, np.floating):
-        values = array.astype(np.float64)
-        if not np.all(np.isfinite(values)):
-            raise ValueError(f"{path}: colours must be finite (found NaN or infinity)")
-        if values.min() < 0.0:
-            raise ValueError(f"{path}: linear colours must be ≥ 0")
-        linear = np.clip(values, 0.0, 1.0)
+    values = _unit_values(array)
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{path}: colours must be finite (found NaN or infinity)")
+    if np.issubdtype(array.dtype, np.unsignedinteger) or array.dtype == np.bool_:
+        linear = srgb_to_linear(values)
     else:
-        linear = srgb_to_linear(_unit_values(array, path, "none"))
+        linear = _in_unit_range(values, path, "linear colours", None)
     if linear.ndim == 2:
         linear = linear[..., None]
     if linear.shape[2] in (2, 4):
@@ -444,7 +469,8 @@ def load_normal_map(path: PathLike, *, convention: Convention = "opengl") -> np.
     Parameters
     ----------
     path : str or os.PathLike
-        An 8- or 16-bit RGB(A) image (alpha ignored), or a float image in [0, 1] encoding.
+        An 8- or 16-bit RGB(A) image (alpha ignored), a float image in [0, 1] encoding, or a
+        float image of the vectors themselves (negative values present; read with a note).
     convention : {"opengl", "directx"}, optional
         The file's convention; ``directx`` maps have green flipped back on load.
 
@@ -459,15 +485,27 @@ def load_normal_map(path: PathLike, *, convention: Convention = "opengl") -> np.
         raise ValueError(f"{path}: a normal map needs three colour channels, got {array.shape}")
     rgb = array[..., :3]
     if np.issubdtype(rgb.dtype, np.floating):
-        if not np.all(np.isfinite(rgb)) or rgb.min() < 0.0 or rgb.max() > 1.0:
-            raise ValueError(f"{path}: a float normal map must hold [0, 1]-encoded values")
-        rgb = np.rint(rgb.astype(np.float64) * 65535).astype(np.uint16)
-    elif rgb.dtype not in (np.uint8, np.uint16):
+        vectors = rgb.astype(np.float64)
+        if not np.all(np.isfinite(vectors)) or vectors.max() > 1.0 or vectors.min() < -1.0:
+            raise ValueError(f"{path}: a float normal map must hold [0, 1]-encoded values or "
+                             "the vectors themselves in [-1, 1]")
+        if vectors.min() >= 0.0:
+            vectors = 2.0 * vectors - 1.0
+        else:
+            note(f"{path}: the float normal map has negative values: read as the normal "
+                 "vectors themselves, not (n + 1) / 2", stacklevel=3)
+        length = np.linalg.norm(vectors, axis=-1, keepdims=True)
+        if np.any(length < 1e-6) or np.any(vectors[..., 2] <= 0.0):
+            raise ValueError(f"{path}: a normal map's vectors must point out of the surface "
+                             "(z > 0)")
+        normals = (vectors / length).astype(np.float32)
+    elif rgb.dtype in (np.uint8, np.uint16):
+        try:
+            normals = decode_normal_map(rgb)
+        except ValueError as error:
+            raise ValueError(f"{path}: {error}") from None
+    else:
         raise ValueError(f"{path}: cannot read normals from {rgb.dtype} values")
-    try:
-        normals = decode_normal_map(rgb)
-    except ValueError as error:
-        raise ValueError(f"{path}: {error}") from None
     if not _is_array_file(path):
         normals = np.flipud(normals)
     return np.ascontiguousarray(to_convention(normals, convention))
@@ -582,9 +620,10 @@ def load_material(
         by the file name (a ``*_depth.*`` map is converted, others are heights).
     scale : float, optional
         The material's ``default_scale`` (default 0.05 for files; a built-in's own otherwise).
-    normalize : {"none", "minmax", "percentile"}, optional
-        For the height map; by default ``none`` for integer images and ``minmax`` for float
-        images outside [0, 1] (a displacement map in world units).
+    normalize : {None, "none", "minmax", "percentile"}, optional
+        For the height map (see :func:`load_height`); by default the module's rule: float or
+        signed values outside [0, 1] (a displacement map in world units) are min–max normalised
+        with a note.
     addressing : {"wrap", "clamp"}, optional
         For a file or folder: the height field's addressing.
 
@@ -599,12 +638,12 @@ def load_material(
     ValueError
         An unknown name (the message lists the built-ins), or a folder without a height map.
     """
-    from .builtin import builtin, names
+    from .builtin import builtin, is_builtin, names
 
     text = os.fspath(path_or_name)
     path = Path(text)
     if not path.exists():
-        if text in names():
+        if is_builtin(text):
             material = builtin(text)
             if scale is None:
                 return material
@@ -623,8 +662,8 @@ def load_material(
     height_path = maps.get("height", maps.get("depth"))
     assert height_path is not None
     is_depth = bool(depth) or ("height" not in maps)
-    field = _load_height_auto(height_path, depth=is_depth, normalize=normalize,
-                              addressing=addressing)
+    field = load_height(height_path, depth=is_depth, normalize=normalize,
+                        addressing=addressing)
     albedo = load_image_rgb(maps["albedo"]) if "albedo" in maps else _grey_albedo(field)
     normal = None
     if "normal_dx" in maps:
@@ -637,18 +676,6 @@ def load_material(
         parts.append(f"albedo from {maps['albedo'].name}")
     if normal is not None:
         parts.append(f"normals from {maps.get('normal_dx', maps.get('normal_gl')).name}")
-    return Material(name, field, albedo, normal, default_scale=0.05 if scale is None else scale,
+    return Material(name, field, albedo, normal,
+                    default_scale=FILE_SCALE if scale is None else scale,
                     description="; ".join(parts))
-
-
-def _load_height_auto(path: Path, *, depth: bool, normalize: Normalize | None,
-                      addressing: Literal["wrap", "clamp"]) -> HeightField:
-    if normalize is not None:
-        return load_height(path, depth=depth, normalize=normalize, addressing=addressing)
-    try:
-        return load_height(path, depth=depth, addressing=addressing)
-    except ValueError as error:
-        if "outside [0, 1]" not in str(error):
-            raise
-        # float displacement maps are often in world units: stretch them rather than refuse
-        return load_height(path, depth=depth, normalize="minmax", addressing=addressing)

@@ -11,7 +11,7 @@ import types
 from . import registry
 from .hits import Hits, Precompute
 from .rays import REFERENCE_PLANES, Rays, make_rays, view_vector
-from .registry import Method, Param, get, names, register, trace
+from .registry import Method, Param, get, is_prepared, names, prepare, register, trace
 
 # The explicit list of method modules, in the order of DESIGN §4; each registers itself on import.
 from . import flat
@@ -45,8 +45,10 @@ __all__ = [
     "Precompute",
     "Rays",
     "get",
+    "is_prepared",
     "make_rays",
     "names",
+    "prepare",
     "register",
     "registry",
     "trace",

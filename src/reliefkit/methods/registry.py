@@ -129,14 +129,42 @@ def names() -> list[str]:
 _PREPARED: dict[tuple[str, str, tuple[Any, ...]], tuple[Any, Precompute]] = {}
 
 
+def _key(method: Method, field: HeightField, params: dict[str, Any]) -> tuple:
+    return (method.name, field.content_hash, tuple(sorted(params.items())))
+
+
 def _prepared(method: Method, field: HeightField, params: dict[str, Any]) -> tuple[Any, Precompute]:
     assert method.prepare is not None
-    key = (method.name, field.content_hash, tuple(sorted(params.items())))
+    key = _key(method, field, params)
     if key not in _PREPARED:
         if len(_PREPARED) > 32:
             _PREPARED.clear()
         _PREPARED[key] = method.prepare(field, **params)
     return _PREPARED[key]
+
+
+def is_prepared(name: str, field: HeightField, **params: Any) -> bool:
+    """Whether :func:`trace` would start at once: the method needs no precomputed data for
+    ``field``, or it is built already (in this process)."""
+    method = get(name)
+    if method.prepare is None:
+        return True
+    return _key(method, field, method.resolve(params)) in _PREPARED
+
+
+def prepare(name: str, field: HeightField, **params: Any) -> Precompute | None:
+    """Build the data method ``name`` precomputes from ``field`` (cone map, pyramid) now, so
+    that a later :func:`trace` only traces; returns its report (None for a method without).
+
+    The data is kept per field and parameters, as :func:`trace` keeps it; the report's
+    ``seconds`` is what building (or loading it from the disk cache) took when it was made.
+    """
+    method = get(name)
+    if not isinstance(field, HeightField):
+        raise ValueError(f"field must be a reliefkit.HeightField, got {type(field).__name__}")
+    if method.prepare is None:
+        return None
+    return _prepared(method, field, method.resolve(params))[1]
 
 
 def trace(

@@ -47,6 +47,36 @@ def check_scale(scale: Any) -> float:
     return value
 
 
+def warm_up(method: str, field: HeightField, uv: np.ndarray, view: np.ndarray, *, scale: float,
+            reference: str, params: dict[str, Any]) -> dict[str, float]:
+    """Build the method's precomputed data and compile (or load) its kernel, apart from the
+    trace they would otherwise be timed in.
+
+    Returns ``precompute``: the seconds the data took to build (or to load from the disk cache)
+    when it was made, 0 for a method without; and ``compile``: the seconds a one-ray trace took
+    now (the kernel's compilation or cache load on the first call in a process, else next to
+    nothing).
+
+    Examples
+    --------
+    >>> import numpy as np, reliefkit as rk
+    >>> field = rk.HeightField(np.full((8, 8), 0.5))
+    >>> uv, view = np.full((4, 2), 0.5), np.tile([0.0, 0.0, 1.0], (4, 1))
+    >>> sorted(warm_up("pom", field, uv, view, scale=0.1, reference="bottom",
+    ...                params=rk.get("pom").defaults()))
+    ['compile', 'precompute']
+    """
+    report = registry.prepare(method, field, **params)
+    tic = time.perf_counter()
+    if uv.shape[0]:
+        # two rays, not one: numba types a one-element column slice as contiguous and would
+        # compile a second version for the strided slices of the real trace
+        registry.trace(method, field, uv[:2], view[:2], scale=scale, reference=reference,
+                       **params)
+    return {"precompute": report.seconds if report is not None else 0.0,
+            "compile": time.perf_counter() - tic}
+
+
 def render_cpu(
     scene: Scene,
     material: Material | HeightField,
@@ -78,6 +108,8 @@ def render_cpu(
     rays = generate_rays(scene)
     seconds: dict[str, float] = {"rays": time.perf_counter() - start}
 
+    seconds.update(warm_up(method, field, rays.uv, rays.view, scale=s, reference=reference,
+                           params=resolved))
     tic = time.perf_counter()
     hits = registry.trace(method, field, rays.uv, rays.view, scale=s, reference=reference,
                           **resolved)

@@ -83,6 +83,16 @@ def _pixel_inputs(rays, shape: tuple[int, int]) -> dict[str, np.ndarray]:
     }
 
 
+def pass_defines(mipmaps: bool, fade_lod: tuple[float, float] | None) -> dict[str, Any]:
+    """The ``#define``s of the scene pass's program."""
+    defines: dict[str, Any] = {"RK_MAX_LIGHTS": MAX_LIGHTS}
+    if not mipmaps:
+        defines["RK_LOD0"] = True
+    if fade_lod is not None:
+        defines["RK_FADE"] = True
+    return defines
+
+
 class ScenePass:
     """The scene pass set up for one frame: textures uploaded, program bound, targets made.
 
@@ -108,13 +118,8 @@ class ScenePass:
         self.shape = height, width = rays.shape
         field = material.height
         spec = registry.get(method)
-        defines: dict[str, Any] = {"RK_MAX_LIGHTS": MAX_LIGHTS}
-        if not mipmaps:
-            defines["RK_LOD0"] = True
-        if fade_lod is not None:
-            defines["RK_FADE"] = True
-        prog = gl_context.program("passes/render.frag", shader or method, defines,
-                                  glue=trace_glue)
+        prog = gl_context.program("passes/render.frag", shader or method,
+                                  pass_defines(mipmaps, fade_lod), glue=trace_glue)
         textures, _ = method_textures(spec, field, resolved, height_format)
         geometric = spec.shading_normal == "geometric"
         normals = np.zeros((1, 1, 3), np.float32) if geometric else material.normal_map(scale)
@@ -259,6 +264,11 @@ def render_gl(
         raise ValueError(f"shadow steps must be a whole number in [1, 4096], got {shadow_steps!r}")
     if not np.isfinite(penumbra) or penumbra <= 0.0:
         raise ValueError(f"penumbra must be positive, got {penumbra!r}")
+    # the method's precomputed data and the program's compilation, timed apart from the pass
+    report = registry.prepare(method, material.height, **resolved)
+    tic = time.perf_counter()
+    gl_context.program("passes/render.frag", method, pass_defines(mipmaps, fade_lod))
+    compile_seconds = time.perf_counter() - tic
     frame = run_pass(scene, material, method, resolved, scale=s, reference=reference,
                      shadows=mode, shadow_steps=int(shadow_steps), penumbra=float(penumbra),
                      mipmaps=mipmaps, fade_lod=fade_lod, height_format=height_format)
@@ -271,7 +281,8 @@ def render_gl(
     p0 = rays.uv - t_ref[:, None] * rays.view[:, :2]
     uv = p0 + t[:, None] * rays.view[:, :2]
     valid = extra[:, 2] > 0.5
-    seconds = {"gpu": frame.seconds}
+    seconds = {"precompute": report.seconds if report is not None else 0.0,
+               "compile": compile_seconds, "trace": frame.seconds, "gpu": frame.seconds}
     error = None
     if with_error:
         tic = time.perf_counter()

@@ -1,8 +1,11 @@
-"""Saving renders: PNG (sRGB, 8- or 16-bit) and the AOVs as ``.npy``, every file written atomically.
+"""Saving renders: PNG (sRGB, 8- or 16-bit), JPEG (sRGB, 8-bit), OpenEXR (linear float32) and
+``.npy`` (linear float32), and the AOVs as ``.npy``; every file written atomically.
 
 PNG is written by a small encoder here (RGB, 8 or 16 bits per channel, no filter, zlib at a fixed
 level) because Pillow does not write 16-bit RGB; the bytes depend only on the pixels, so equal
-images give byte-identical files.
+images give byte-identical files. JPEG goes through Pillow; EXR through the OpenEXR project's
+own Python bindings (``OpenEXR``), as 32-bit float R, G, B channels with lossless ZIP
+compression, so the linear image reads back bit for bit.
 """
 
 from __future__ import annotations
@@ -79,6 +82,50 @@ def save_png(path: str | os.PathLike[str], image: npt.ArrayLike, *, bits: int = 
     return target
 
 
+def save_jpeg(path: str | os.PathLike[str], image: npt.ArrayLike, *, quality: int = 92) -> Path:
+    """Write a linear RGB image (H, W, 3) as an sRGB JPEG (8-bit, Pillow), atomically."""
+    from PIL import Image
+
+    if not 1 <= int(quality) <= 100:
+        raise ValueError(f"JPEG quality must lie in [1, 100], got {quality!r}")
+    target = Path(path)
+    buffer = io.BytesIO()
+    Image.fromarray(quantize(image, 8), "RGB").save(buffer, format="JPEG", quality=int(quality))
+    write_bytes(target, buffer.getvalue())
+    return target
+
+
+def save_exr(path: str | os.PathLike[str], image: npt.ArrayLike) -> Path:
+    """Write a linear RGB image (H, W, 3) as an OpenEXR file of float32 R, G, B, atomically."""
+    import OpenEXR
+
+    array = np.asarray(image)
+    if array.ndim != 3 or array.shape[2] != 3:
+        raise ValueError(f"an image must have shape (H, W, 3), got {array.shape}")
+    pixels = np.ascontiguousarray(np.nan_to_num(array, nan=0.0), dtype=np.float32)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    target = Path(path)
+    with atomic_path(target) as tmp, OpenEXR.File(header, {"RGB": pixels}) as exr:
+        exr.write(str(tmp))
+    return target
+
+
+def load_exr(path: str | os.PathLike[str]) -> np.ndarray:
+    """The (H, W, 3) float32 linear RGB image of an OpenEXR file written by :func:`save_exr`."""
+    import OpenEXR
+
+    with OpenEXR.File(str(path)) as exr:
+        channels = exr.channels()
+        if "RGB" in channels:
+            return np.asarray(channels["RGB"].pixels, dtype=np.float32)
+        planes = [channels[name].pixels for name in ("R", "G", "B")]
+    return np.stack(planes, axis=-1).astype(np.float32)
+
+
+#: the image formats :func:`save_result` writes, by extension
+IMAGE_SUFFIXES: tuple[str, ...] = (".png", ".jpg", ".jpeg", ".exr", ".npy")
+
+
 def save_npy(path: str | os.PathLike[str], array: npt.ArrayLike) -> Path:
     """Write one array as ``.npy``, atomically."""
     target = Path(path)
@@ -105,17 +152,22 @@ def save_result(
 ) -> list[Path]:
     """Save the image of ``result`` (and, with ``aovs``, every AOV beside it); the paths written.
 
-    The format follows the extension: ``.png`` (sRGB, ``bits`` 8 or 16) or ``.npy`` (the linear
-    float32 image).
+    The format follows the extension (:data:`IMAGE_SUFFIXES`): ``.png`` (sRGB, ``bits`` 8 or
+    16), ``.jpg``/``.jpeg`` (sRGB, 8 bits), ``.exr`` (linear float32) or ``.npy`` (the linear
+    float32 array).
     """
     target = Path(path)
     suffix = target.suffix.lower()
     if suffix == ".png":
         written = [save_png(target, result.image, bits=bits)]
+    elif suffix in (".jpg", ".jpeg"):
+        written = [save_jpeg(target, result.image)]
+    elif suffix == ".exr":
+        written = [save_exr(target, result.image)]
     elif suffix == ".npy":
         written = [save_npy(target, result.image)]
     else:
-        raise ValueError(f"output must end in .png or .npy, got {target.name!r}")
+        raise ValueError(f"output must end in {', '.join(IMAGE_SUFFIXES)}, got {target.name!r}")
     if aovs:
         arrays = result.aovs()
         for name, aov_path in aov_paths(target, tuple(arrays)).items():
@@ -123,5 +175,6 @@ def save_result(
     return written
 
 
-__all__ = ["aov_paths", "atomic_path", "encode_png", "linear_to_srgb", "quantize", "save_npy",
-           "save_png", "save_result", "srgb_to_linear"]
+__all__ = ["IMAGE_SUFFIXES", "aov_paths", "atomic_path", "encode_png", "linear_to_srgb",
+           "load_exr", "quantize", "save_exr", "save_jpeg", "save_npy", "save_png", "save_result",
+           "srgb_to_linear"]

@@ -38,7 +38,10 @@ class RenderResult:
     params : dict
         The method's resolved parameters.
     seconds : dict
-        Wall time of the stages (``trace``, ``shade``, ``exact``, ``total``).
+        Wall time of the stages: ``precompute`` (the method's data — cone map, pyramid — when it
+        was built or loaded; once per material), ``compile`` (the kernel's or shader's first-call
+        compilation, near 0 once done), ``trace`` (the tracing alone), ``shade``, ``exact``,
+        ``total``.
     """
 
     image: np.ndarray

@@ -11,10 +11,12 @@ from __future__ import annotations
 from .camera import MAX_PIXELS, MAX_RESOLUTION, Camera, check_resolution
 from .lights import DirectionalLight, Light, PointLight
 from .rays import PixelRays, generate_rays
-from .scene import SURFACES, Scene, default_lights, make_scene
+from .scene import DEFAULT_AZIMUTH, DEFAULT_VIEW, SURFACES, Scene, default_lights, make_scene
 from .surfaces import Cylinder, Plane, Surface, SurfaceHits
 
 __all__ = [
+    "DEFAULT_AZIMUTH",
+    "DEFAULT_VIEW",
     "MAX_PIXELS",
     "MAX_RESOLUTION",
     "SURFACES",

@@ -13,6 +13,11 @@ from .lights import DirectionalLight, Light, PointLight
 from .surfaces import Cylinder, Plane, Surface
 
 SURFACES: tuple[str, ...] = ("plane", "cylinder")
+#: the view angle θ (degrees from the normal) every command starts from: oblique enough for the
+#: methods to differ, not yet grazing
+DEFAULT_VIEW = 60.0
+#: the view azimuth φ (degrees) every command starts from
+DEFAULT_AZIMUTH = 30.0
 
 
 def default_lights() -> tuple[Light, ...]:
@@ -61,8 +66,8 @@ class Scene:
 
 
 def make_scene(
-    view: float = 45.0,
-    azimuth: float = 30.0,
+    view: float = DEFAULT_VIEW,
+    azimuth: float = DEFAULT_AZIMUTH,
     *,
     width: int = 320,
     height: int = 240,
