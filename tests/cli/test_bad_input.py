@@ -111,8 +111,8 @@ CASES = [
     (["-o", "{tmp}/nowhere/x.png"], "does not exist"),
     (["-o", "{tmp}/a-file/x.png"], "not a folder"),
     (["-o", "{tmp}/out/exists.png"], "--force"),
-    (["-o", "{tmp}/out/x.jpg"], ".png or .npy"),
-    (["-o", "{tmp}/out"], ".png or .npy"),
+    (["-o", "{tmp}/out/x.gif"], ".png or .jpg or .jpeg or .exr or .npy"),
+    (["-o", "{tmp}/out"], ".exr"),
 ]
 
 

@@ -4,8 +4,8 @@ import sys
 
 from reliefkit.cli import main
 
-TINY = ["--material", "sine", "--theta", "70", "--size", "32", "--resolution", "16",
-        "--image-size", "16", "--quiet"]
+TINY = ["--material", "sine", "--theta", "70", "--texture-size", "32", "--resolution", "16",
+        "--size", "16", "--quiet"]
 
 
 def test_claims_prints_verdicts_with_numbers():
@@ -31,4 +31,7 @@ def test_claims_bad_input_is_one_line(capsys):
     assert main(["claims", "--material", "nosuch", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "unknown material 'nosuch'" in err and err.count("\n") == 1
+    assert main(["claims", "--texture-size", "0", "--quiet"]) == 2
+    assert "--texture-size" in capsys.readouterr().err
     assert main(["claims", "--size", "0", "--quiet"]) == 2
+    assert "--size" in capsys.readouterr().err

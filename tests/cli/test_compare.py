@@ -1,3 +1,4 @@
+import io
 import re
 import subprocess
 import sys
@@ -89,3 +90,88 @@ def test_every_help_has_an_example(command, capsys):
         main([command, "--help"])
     assert done.value.code == 0
     assert f"reliefkit {command}" in capsys.readouterr().out.split("example")[1]
+
+
+def test_without_output_the_grid_is_named_after_the_material_and_view(tmp_path, monkeypatch,
+                                                                        capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["compare", "--methods", "parallax,exact", "--view", "70", *TINY]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["compare-bricks-70.html",
+                                                          "compare-bricks-70.png"]
+
+
+def test_the_pages_text_follows_the_methods_shown(tmp_path, capsys):
+    out = tmp_path / "c.png"
+    assert main(["compare", "--methods", "parallax,iterative,exact", "-o", str(out),
+                 *TINY]) == 0
+    page = out.with_suffix(".html").read_text()
+    for absent in ("offset limiting", "Figure 5", "iterative_robust", "occlusion"):
+        assert absent not in page, absent
+    for name in ("parallax", "iterative", "exact"):
+        assert f"<li><b>{name}</b>: {registry.get(name).summary}" in page
+    full = tmp_path / "f.png"
+    assert main(["compare", "-o", str(full), *TINY]) == 0
+    assert "The paper's Figure 5" in full.with_suffix(".html").read_text()
+
+
+def test_panels_are_at_the_image_size_asked_for(tmp_path):
+    from reliefkit.cli.compare_page import error_rgb, figure_png, layout
+    from reliefkit.render.output import quantize
+
+    material = materials.builtin("bricks", size=64)
+    scene = make_scene(70, 30, width=120, height=90)
+    comparison = run_comparison(scene, material, ("pom", "exact"), view=70, azimuth=30)
+    with Image.open(io.BytesIO(figure_png(comparison))) as grid:
+        pixels = np.asarray(grid.convert("RGB"))
+    boxes = layout(2, 120, 90)
+    assert pixels.shape[:2] == (boxes.height, boxes.width)
+    for result, (left, top, width, height), (e_left, e_top, _, _) in zip(
+            comparison.results, boxes.renders, boxes.errors, strict=True):
+        assert (width, height) == (120, 90)
+        # one image pixel, one PNG pixel: the panels are the renders themselves
+        assert np.array_equal(pixels[top:top + height, left:left + width],
+                              quantize(result.image, 8))
+        assert np.array_equal(pixels[e_top:e_top + height, e_left:e_left + width],
+                              error_rgb(result.error, result.covered))
+
+
+def test_precomputation_is_timed_apart_from_the_trace(monkeypatch, capsys, tmp_path):
+    import dataclasses
+    import time
+
+    method = registry.get("cone")
+
+    def slow_prepare(field, **params):
+        time.sleep(0.4)
+        return method.prepare(field, **params)
+
+    monkeypatch.setitem(registry._REGISTRY, "cone",
+                        dataclasses.replace(method, prepare=slow_prepare))
+    monkeypatch.setattr(registry, "_PREPARED", {})
+    material = materials.builtin("sine", size=32)  # not prepared by any other test here
+    scene = make_scene(70, 30, width=24, height=18)
+    comparison = run_comparison(scene, material, ("cone", "exact"), view=70)
+    row = next(r for r in comparison.rows() if r["method"] == "cone")
+    assert row["precompute_s"] >= 0.4
+    assert row["seconds"] < 0.4
+    out = tmp_path / "c.png"
+    assert main(["compare", "--methods", "cone,exact", "-o", str(out), "--material", "sine",
+                 "--texture-size", "32", "--size", "24x18"]) == 0
+    text = capsys.readouterr().out
+    assert "precomp s" in text and "compile s" in text and "trace s" in text
+    page = out.with_suffix(".html").read_text()
+    assert "<th>precompute (s)</th>" in page
+
+
+def test_compare_on_the_gl_backend(tmp_path, capsys):
+    out = tmp_path / "gl.png"
+    assert main(["compare", "--backend", "gl", "--methods", "pom,exact", "-o", str(out),
+                 *TINY]) == 0
+    rows = {}
+    for line in capsys.readouterr().out.splitlines():
+        words = line.split()
+        if len(words) > 3 and words[1] in ("pom", "exact"):
+            rows[words[1]] = float(words[2])
+    # gl's exact against the CPU's: float32 against float64, a small fraction of a texel
+    assert rows["exact"] < 0.05 and rows["pom"] > rows["exact"]
+    assert out.exists() and out.with_suffix(".html").exists()

@@ -2,6 +2,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from reliefkit.cli import main
@@ -86,3 +87,63 @@ def test_a_folder_of_maps_renders_with_its_albedo(tmp_path, capsys):
     image = np.load(out)
     shown = image[image.sum(axis=-1) > 0.2]
     assert shown.size and np.all(shown[:, 0] > 2 * shown[:, 1])  # the red albedo was read
+
+
+def test_exr_keeps_the_linear_image_and_jpeg_is_its_srgb(tmp_path, capsys):
+    from reliefkit.render.output import load_exr, quantize
+
+    linear, exr, jpeg = tmp_path / "a.npy", tmp_path / "a.exr", tmp_path / "a.jpg"
+    for out in (linear, exr, jpeg):
+        assert main(["render", "--method", "pom", "-o", str(out), *SMALL]) == 0
+    image = np.load(linear)
+    assert exr.read_bytes()[:4] == b"\x76\x2f\x31\x01"  # the OpenEXR magic number
+    assert np.array_equal(load_exr(exr), image)  # float32, lossless
+    with Image.open(jpeg) as stored:
+        assert stored.format == "JPEG" and stored.size == (32, 24)
+        decoded = np.asarray(stored.convert("RGB")).astype(int)
+    assert np.abs(decoded - quantize(image, 8).astype(int)).mean() < 4  # lossy, but the same
+
+
+def test_without_output_the_image_is_named_after_what_it_shows(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", "--method", "pom", "--view", "70", *SMALL]) == 0
+    assert (tmp_path / "render-bricks-pom-70.png").exists()
+    assert "wrote render-bricks-pom-70.png" in capsys.readouterr().out
+    assert main(["render", "--method", "pom", "--view", "70", *SMALL]) == 2  # never overwritten
+    assert "--force" in capsys.readouterr().err
+
+
+def test_albedo_and_normal_map_flags_replace_the_materials_maps(tmp_path, capsys):
+    from reliefkit import materials
+    from reliefkit.materials import io
+    from reliefkit.render import render
+    from reliefkit.scene import make_scene
+
+    rng = np.random.default_rng(5)
+    albedo = np.clip(rng.random((16, 16, 3)), 0.05, 0.95).astype(np.float32)
+    io.save_image(tmp_path / "colour.png", albedo, bits=16)
+    flat = np.zeros((8, 8, 3), np.float32)
+    flat[..., 2] = 1.0
+    io.save_normal_map(tmp_path / "flat_normal.png", flat, bits=16)
+    out = tmp_path / "mapped.npy"
+    assert main(["render", "--method", "exact", "--albedo", str(tmp_path / "colour.png"),
+                 "--normal-map", str(tmp_path / "flat_normal.png"), "-o", str(out),
+                 *SMALL]) == 0
+    bricks = materials.builtin("bricks", size=64)
+    expected = materials.Material(
+        "bricks", bricks.height, io.load_image_rgb(tmp_path / "colour.png"),
+        io.load_normal_map(tmp_path / "flat_normal.png"), default_scale=bricks.default_scale)
+    want = render(make_scene(60, 30, width=32, height=24), expected, "exact").image
+    assert np.array_equal(np.load(out), want)
+    plain = render(make_scene(60, 30, width=32, height=24), bricks, "exact").image
+    assert not np.allclose(want, plain)
+
+
+@pytest.mark.parametrize(("flag", "word"), [("--albedo", "--albedo"),
+                                            ("--normal-map", "--normal-map")])
+def test_a_missing_map_file_is_one_line(tmp_path, capsys, flag, word):
+    assert main(["render", flag, str(tmp_path / "nope.png"), "-o", str(tmp_path / "x.png"),
+                 *SMALL]) == 2
+    err = capsys.readouterr().err.strip()
+    assert word in err and "\n" not in err
+    assert not (tmp_path / "x.png").exists()

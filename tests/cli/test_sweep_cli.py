@@ -48,13 +48,13 @@ def check_page_in_chromium(page):
 def test_tiny_sweep_end_to_end(tmp_path):
     db = tmp_path / "results.db"
     done = _cli("sweep", "-o", str(db), "--method", "iterative", "--method", "parallax",
-                "--material", "bricks", "--theta", "45,75", "--resolution", "64", "--size", "64",
-                "--workers", "1", "--images")
+                "--material", "bricks", "--theta", "45,75", "--resolution", "64",
+                "--texture-size", "64", "--workers", "1", "--images")
     assert done.returncode == 0, done.stderr
     assert "4 cells measured, 0 already stored, 4 in the grid" in done.stdout
     again = _cli("sweep", "-o", str(db), "--method", "iterative", "--method", "parallax",
-                 "--material", "bricks", "--theta", "45,75", "--resolution", "64", "--size",
-                 "64", "--workers", "1", "--quiet", "--images")
+                 "--material", "bricks", "--theta", "45,75", "--resolution", "64",
+                 "--texture-size", "64", "--workers", "1", "--quiet", "--images")
     assert "0 cells measured, 4 already stored" in again.stdout
 
     out_csv = tmp_path / "r.csv"
@@ -78,6 +78,7 @@ def test_tiny_sweep_end_to_end(tmp_path):
     page = report / "index.html"
     text = page.read_text()
     assert "http://" not in text and "https://" not in text  # nothing fetched: readable offline
+    assert "<th>trace (ms)</th>" in text and "<th>precompute (ms)</th>" in text
     for heading in ("Results", "Error against cost and angle", "Where methods fail",
                     "Convergence", "Rendered images against the exact reference", "Settings",
                     "Software"):
@@ -127,9 +128,63 @@ def test_sweep_on_a_dask_scheduler(tmp_path, capsys):
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                       dashboard_address=None) as cluster:
         assert main(["sweep", "-o", str(db), "--method", "parallax", "--method", "iterative",
-                     "--material", "sine", "--theta", "60", "--resolution", "16", "--size", "32",
-                     "--no-images", "--quiet", "--scheduler", cluster.scheduler_address]) == 0
+                     "--material", "sine", "--theta", "60", "--resolution", "16",
+                     "--texture-size", "32", "--no-images", "--quiet", "--scheduler",
+                     cluster.scheduler_address]) == 0
     assert "2 cells measured, 0 already stored, 2 in the grid" in capsys.readouterr().out
     assert main(["results", str(db), "--format", "json", "--columns", "method"]) == 0
     assert sorted(r["method"] for r in json.loads(capsys.readouterr().out)) == [
         "iterative", "parallax"]
+
+
+SMALL_GRID = ["--method", "parallax", "--material", "sine", "--theta", "60", "--resolution",
+              "8", "--texture-size", "16", "--no-images", "--workers", "1"]
+
+
+def test_sweep_progress_is_on_stderr_and_off_without_a_terminal(tmp_path):
+    for name, extra in (("a.db", []), ("b.db", ["--progress"])):
+        done = _cli("sweep", "-o", str(tmp_path / name), *SMALL_GRID, *extra)
+        assert done.returncode == 0, done.stderr
+        lines = done.stdout.splitlines()  # the summary alone: no bar on stdout
+        assert len(lines) == 1 and lines[0].startswith("1 cells measured"), done.stdout
+        if extra:  # asked for, without a terminal: a plain line per cell on stderr
+            assert done.stderr.startswith("sweep: 1/1 parallax[] sine θ=60"), done.stderr
+        else:
+            assert done.stderr == ""
+
+
+def test_a_corrupt_material_leaves_no_database(tmp_path, capsys):
+    broken = tmp_path / "broken.png"
+    broken.write_bytes(b"\x89PNG\r\n\x1a\n" + b"\x00" * 40)
+    db = tmp_path / "s.db"
+    assert main(["sweep", "-o", str(db), "--method", "parallax", "--material", str(broken),
+                 "--theta", "60", "--workers", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "broken.png" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.png"]
+
+
+def test_the_scale_defaults_to_each_materials_own(tmp_path, capsys):
+    from reliefkit import materials
+
+    db = tmp_path / "s.db"
+    assert main(["sweep", "-o", str(db), "--method", "parallax", "--material", "sine",
+                 "--material", "cones", "--theta", "60", "--resolution", "8", "--texture-size",
+                 "16", "--no-images", "--workers", "1"]) == 0
+    assert main(["results", str(db), "--format", "json", "--columns", "material,scale,size"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert sorted((r["material"], r["scale"], r["size"]) for r in rows) == [
+        ("cones", materials.builtin_scale("cones"), 16),
+        ("sine", materials.builtin_scale("sine"), 16)]
+    assert materials.builtin_scale("cones") != materials.builtin_scale("sine")
+
+
+def test_the_old_size_option_still_works_with_one_warning(tmp_path, capsys):
+    db = tmp_path / "s.db"
+    assert main(["sweep", "-o", str(db), "--method", "parallax", "--material", "sine",
+                 "--theta", "60", "--resolution", "8", "--size", "16", "--no-images",
+                 "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert err == "reliefkit: warning: --size is deprecated here; use --texture-size\n"
+    assert main(["results", str(db), "--format", "json", "--columns", "size"]) == 0
+    assert json.loads(capsys.readouterr().out) == [{"size": 16}]

@@ -41,7 +41,7 @@ def test_offset_limiting_swims_and_exact_does_not():
 def test_turntable_animation_files(tmp_path, suffix):
     frames = motion.turntable_frames("sine", ["offset_limiting", "exact"], theta=60, frames=4,
                                      size=32, image_size=24)
-    assert len(frames) == 4 and frames[0].shape == (24, 2 * 24 + 2, 3)
+    assert len(frames) == 4 and frames[0].shape == (24 + motion.LABEL_HEIGHT, 2 * 24 + 2, 3)
     assert not np.array_equal(frames[0], frames[1])  # the view moves
     path = motion.save_animation(tmp_path / f"t{suffix}", frames)
     back = iio.imread(path, index=None) if suffix == ".gif" else iio.imread(path, plugin="FFMPEG",

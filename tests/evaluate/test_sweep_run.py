@@ -17,7 +17,8 @@ from reliefkit.evaluate.store import ResultStore
 from reliefkit.evaluate.sweep import load_field, run_sweep, spec_from_args, start_points
 
 KILL_GRID = ["--method", "iterative max_iterations=1:32:*2", "--material", "bricks",
-             "--theta", "30:85:5", "--scale", "0.05,0.1", "--resolution", "128", "--size", "64",
+             "--theta", "30:85:5", "--scale", "0.05,0.1", "--resolution", "128", "--texture-size",
+             "64",
              "--workers", "1", "--quiet", "--no-images"]
 
 

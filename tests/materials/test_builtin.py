@@ -10,8 +10,8 @@ import pytest
 import reliefkit.materials as materials
 from reliefkit.materials import DEFAULT, HeightField, Material, builtin, describe
 
-REQUIRED = ["bricks", "sine", "fbm", "tiles", "hex", "cones", "text", "brick", "gravel", "grass",
-            "test_pattern"]
+REQUIRED = ["bricks", "sine", "fbm", "tiles", "hex", "cones", "text", "brick_photo",
+            "gravel_photo", "grass_photo", "test_pattern"]
 
 
 def test_listing_is_one_call_with_the_default_first():
@@ -129,3 +129,16 @@ def test_top_level_exports_and_replace():
     deeper = dataclasses.replace(builtin("sine", size=16), default_scale=0.1)
     assert deeper.default_scale == 0.1 and deeper.height is builtin("sine", size=16).height
     assert deeper.normal_map()[..., 0].min() < builtin("sine", size=16).normal_map()[..., 0].min()
+
+
+@pytest.mark.parametrize(("old", "new"), sorted(materials.ALIASES.items()))
+def test_the_old_names_of_the_photos_still_work_with_a_warning(old, new):
+    from reliefkit._notes import Deprecated
+
+    assert old not in materials.names() and new in materials.names()
+    assert new.endswith("_photo")
+    with pytest.warns(Deprecated, match=f"'{old}' is now called '{new}'"):
+        found = builtin(old, size=32)
+    assert found is builtin(new, size=32)
+    with pytest.warns(Deprecated):
+        assert materials.builtin_scale(old) == materials.builtin_scale(new)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import struct
+import warnings
 import zlib
 from pathlib import Path
 
@@ -113,7 +114,12 @@ def test_float_tiff_and_normalisation(tmp_path):
     values = np.array([[-2.0, 0.0], [2.0, 6.0]], np.float32)
     tifffile.imwrite(tmp_path / "f.tif", values)
     with pytest.raises(ValueError, match=r"outside \[0, 1\]"):
-        rio.load_height(tmp_path / "f.tif")
+        rio.load_height(tmp_path / "f.tif", normalize="none")
+    from reliefkit._notes import Note
+
+    with pytest.warns(Note, match=r"heights lie in \[-2, 6\], outside \[0, 1\]: min–max"):
+        assert np.array_equal(rio.load_height(tmp_path / "f.tif").heights,
+                              rio.load_height(tmp_path / "f.tif", normalize="minmax").heights)
     minmax = rio.load_height(tmp_path / "f.tif", normalize="minmax").heights
     np.testing.assert_allclose(minmax, np.flipud([[0.0, 0.25], [0.5, 1.0]]))
     pct = rio.load_height(tmp_path / "f.tif", normalize="percentile").heights
@@ -166,9 +172,12 @@ def test_clear_errors_for_bad_files(tmp_path):
         rio.load_height(tmp_path / "huge.png")
     with pytest.raises(FileNotFoundError):
         rio.load_height(tmp_path / "missing.png")
-    with pytest.raises(ValueError, match="int"):
-        np.save(tmp_path / "i.npy", np.array([[-3, 4]]))
-        rio.load_height(tmp_path / "i.npy")
+    np.save(tmp_path / "i.npy", np.array([[-3, 4]]))
+    with pytest.raises(ValueError, match=r"outside \[0, 1\]"):
+        rio.load_height(tmp_path / "i.npy", normalize="none")
+    np.save(tmp_path / "c.npy", np.array([[1 + 2j]]))
+    with pytest.raises(ValueError, match="complex"):
+        rio.load_height(tmp_path / "c.npy")
     with pytest.raises(ValueError, match="cannot write"):
         rio.save_height(tmp_path / "h.jpg", _ramp())
     with pytest.raises(ValueError, match="bits"):
@@ -271,3 +280,66 @@ def test_tiff_errors_and_colour_tiffs(tmp_path):
     tifffile.imwrite(tmp_path / "nan.tif", np.array([[np.nan, 0.5]], np.float32))
     with pytest.raises(ValueError, match="NaN"):
         rio.load_height(tmp_path / "nan.tif")
+
+
+RANGE_CASES = {
+    # name: (array written, the heights it must give, whether a note says it was rescaled)
+    "float.npy": (np.array([[-3.0, 2.0], [7.0, 0.0]]), [[0.0, 0.5], [1.0, 0.3]], True),
+    "float.tif": (np.array([[-3.0, 2.0], [7.0, 0.0]], np.float32), [[1.0, 0.3], [0.0, 0.5]],
+                  True),
+    "unit.npy": (np.array([[0.25, 1.0], [0.0, 0.5]]), [[0.25, 1.0], [0.0, 0.5]], False),
+    "signed.npy": (np.array([[-10, 0], [30, 10]], np.int16), [[0.0, 0.25], [1.0, 0.5]], True),
+    "grey8.png": (np.array([[0, 255], [51, 102]], np.uint8), [[0.2, 0.4], [0.0, 1.0]], False),
+    "grey16.tif": (np.array([[0, 65535], [13107, 0]], np.uint16), [[0.2, 0.0], [0.0, 1.0]],
+                   False),
+    "small8.png": (np.array([[100, 110], [105, 100]], np.uint8),
+                   [[105 / 255, 100 / 255], [100 / 255, 110 / 255]], False),
+}
+
+
+@pytest.mark.parametrize("name", sorted(RANGE_CASES))
+def test_one_rule_for_values_outside_the_unit_range(tmp_path, name):
+    """Unsigned integers use their full range (never stretched); floats and signed integers
+    are used as they are inside [0, 1] and min–max normalised, with a note, outside it."""
+    from reliefkit._notes import Note
+
+    array, expected, rescaled = RANGE_CASES[name]
+    path = tmp_path / name
+    if name.endswith(".npy"):
+        np.save(path, array)
+    elif name.endswith(".tif"):
+        tifffile.imwrite(path, array)
+    else:
+        Image.fromarray(array).save(path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        material = rio.load_material(path)
+    notes = [w for w in caught if issubclass(w.category, Note)]
+    assert len(notes) == int(rescaled)
+    if rescaled:
+        low, high = float(array.min()), float(array.max())
+        assert f"lie in [{low:g}, {high:g}], outside [0, 1]: min–max normalised" in str(
+            notes[0].message)
+    np.testing.assert_allclose(material.height.heights, expected, atol=1e-6)
+
+
+def test_colour_and_normal_maps_follow_the_rule(tmp_path):
+    from reliefkit._notes import Note
+
+    hdr = np.zeros((2, 2, 3), np.float32)
+    hdr[0, 0] = 4.0
+    np.save(tmp_path / "hdr.npy", hdr)
+    with pytest.warns(Note, match="linear colours lie in"):
+        albedo = rio.load_image_rgb(tmp_path / "hdr.npy")
+    assert albedo.max() == 1.0 and albedo[1, 1].tolist() == [0.0, 0.0, 0.0]
+    vectors = np.zeros((2, 2, 3), np.float32)
+    vectors[..., 0], vectors[..., 2] = -0.6, 0.8  # unit vectors tilted toward −u
+    np.save(tmp_path / "n.npy", vectors)
+    with pytest.warns(Note, match="the normal vectors themselves"):
+        normals = rio.load_normal_map(tmp_path / "n.npy")
+    np.testing.assert_allclose(normals, vectors, atol=1e-6)
+    encoded = (vectors + 1.0) / 2.0
+    np.save(tmp_path / "e.npy", encoded)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the usual encoding needs no note
+        np.testing.assert_allclose(rio.load_normal_map(tmp_path / "e.npy"), vectors, atol=1e-6)

@@ -188,3 +188,56 @@ def test_supersampling_filters_the_image_and_keeps_the_centre_rays(bricks):
     for bad in (2, 0, 11, 1.5):
         with pytest.raises(ValueError, match="samples"):
             render(scene, bricks, "exact", samples=bad)
+
+
+WARM_UP_CHECK = """
+import json, sys
+import numba.core.registry
+import reliefkit as rk
+from reliefkit.render.cpu import warm_up
+from reliefkit.scene import generate_rays, make_scene
+
+def compiled():
+    found = {}
+    for name, module in list(sys.modules.items()):
+        if name.startswith("reliefkit."):
+            for attr, value in vars(module).items():
+                if isinstance(value, numba.core.registry.CPUDispatcher):
+                    found[f"{name}.{attr}"] = len(value.signatures)
+    return found
+
+field = rk.materials.builtin("sine", size=32).height
+rays = generate_rays(make_scene(70, 30, width=24, height=18))
+out = {}
+for method in sys.argv[1:]:
+    params = rk.get(method).defaults()
+    warm_up(method, field, rays.uv, rays.view, scale=0.05, reference="bottom", params=params)
+    before = compiled()
+    rk.trace(method, field, rays.uv, rays.view, scale=0.05, reference="bottom", **params)
+    out[method] = {k: [before.get(k, 0), n] for k, n in compiled().items()
+                   if before.get(k, 0) != n}
+print(json.dumps(out))
+"""
+
+
+def test_the_warm_up_compiles_what_the_trace_runs():
+    """In a fresh process, the timed trace compiles nothing more: the warm-up's rays give
+    numba the same array types (layouts included) as the full trace's."""
+    import json
+    import subprocess
+    import sys
+
+    methods = ["parallax", "iterative", "pom", "cone", "iterative_robust", "exact"]
+    done = subprocess.run([sys.executable, "-c", WARM_UP_CHECK, *methods], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads(done.stdout.splitlines()[-1]) == {m: {} for m in methods}
+
+
+def test_precompute_and_compile_are_timed_apart(bricks):
+    result = render(make_scene(70, 30, width=24, height=18), bricks, "iterative_robust")
+    seconds = result.seconds
+    assert {"precompute", "compile", "trace", "shade", "total"} <= set(seconds)
+    report = registry.prepare("iterative_robust", bricks.height)
+    assert seconds["precompute"] == report.seconds  # the data's own build (or load) time
+    assert seconds["total"] >= seconds["compile"] + seconds["trace"] + seconds["shade"]

@@ -4,10 +4,13 @@ Regenerate after an intended change with::
 
     RELIEFKIT_REGENERATE_GOLDEN=1 .venv/bin/pytest tests/render/test_golden.py -p no:xdist
 
-and look at the new files in tests/golden/ before committing them.
+which writes the files and then fails every case on purpose (a regenerated image proves
+nothing): look at the new files in tests/golden/, then run the tests again without the variable
+before committing them.
 """
 
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +49,8 @@ def test_golden_image(bricks, name):
     path = GOLDEN / f"{name}.png"
     if REGENERATE:
         save_png(path, linear)
+        pytest.fail(f"regenerated {path}: look at it, then run again without "
+                    "RELIEFKIT_REGENERATE_GOLDEN to compare against it")
     with Image.open(path) as stored:
         golden = np.asarray(stored.convert("RGB")).astype(int)
     assert golden.shape == image.shape
@@ -53,3 +58,12 @@ def test_golden_image(bricks, name):
     # float64 results may differ by an ulp across CPUs; the iterative methods amplify a few
     assert (difference <= 2).mean() >= 0.99, f"{name}: {(difference > 2).mean():.2%} differ"
     assert difference.mean() < 0.5
+
+
+def test_regenerating_writes_the_image_and_then_fails(bricks, monkeypatch, tmp_path):
+    monkeypatch.setattr(sys.modules[__name__], "REGENERATE", True)
+    monkeypatch.setattr(sys.modules[__name__], "GOLDEN", tmp_path)
+    with pytest.raises(pytest.fail.Exception, match=r"regenerated .*bricks-pom-75\.png"):
+        test_golden_image(bricks, "bricks-pom-75")
+    with Image.open(tmp_path / "bricks-pom-75.png") as written:
+        assert written.size == (96, 72)

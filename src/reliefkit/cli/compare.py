@@ -27,17 +27,14 @@ from .._atomic import write_bytes, write_text
 from ..render import BACKENDS, RenderResult, render
 from ..scene import Scene
 from ._common import (
-    add_material_options,
     add_param_options,
-    add_scene_options,
     check_output,
-    load_material,
-    material_label,
     params_by_method,
     prepare_method,
     progress_bar,
-    scene_from_args,
 )
+from ._material import add_material_options, load_material, material_label
+from ._scene import add_scene_options, scene_from_args
 from .compare_page import LABELS, figure_png, page_html, title  # noqa: F401  (re-exported)
 
 #: the methods of the comparison, in the order they are shown

@@ -12,7 +12,8 @@ import time
 from pathlib import Path
 
 from .. import materials
-from ._common import check_output_dir, scene_from_args
+from ._common import check_output_dir
+from ._scene import scene_from_args
 from .compare import DEFAULT_METHODS, compare_once, summary_table, table_console
 
 VIEWS: tuple[float, ...] = (45.0, 80.0)

@@ -7,18 +7,15 @@ import argparse
 from ..render import BACKENDS, RenderResult, render
 from ..render.output import IMAGE_SUFFIXES, aov_paths, save_result
 from ._common import (
-    add_material_options,
     add_method_options,
-    add_scene_options,
     check_method,
     check_output,
-    load_material,
-    material_label,
     method_params,
     prepare_method,
     progress_bar,
-    scene_from_args,
 )
+from ._material import add_material_options, load_material, material_label
+from ._scene import add_scene_options, scene_from_args
 
 EXAMPLE = """examples:
   reliefkit render --material bricks --method iterative --view 75 --azimuth 30 -o out.png

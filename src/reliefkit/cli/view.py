@@ -6,7 +6,8 @@ import argparse
 
 from .. import methods as registry
 from ..scene import DEFAULT_AZIMUTH, DEFAULT_VIEW
-from ._common import add_material_options, load_material, parse_size
+from ._material import add_material_options, load_material
+from ._scene import parse_size
 
 
 def add_parser(sub) -> None:

@@ -38,7 +38,9 @@ TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("fetches_max", "max", "{:.0f}"),
     ("fetches_block_max", "8×4 block max", "{:.2f}"),
     ("iterations_mean", "iters mean", "{:.2f}"),
-    ("wall_s", "time (ms)", "ms"),
+    # the trace alone, after a warm-up; the method's precomputation (once per map) apart
+    ("wall_s", "trace (ms)", "ms"),
+    ("precompute_s", "precompute (ms)", "ms"),
     ("psnr", "PSNR (dB)", "{:.2f}"),
     ("ssim", "SSIM", "{:.4f}"),
     ("flip", "FLIP", "{:.4f}"),
