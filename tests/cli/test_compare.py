@@ -1,3 +1,4 @@
+import html
 import io
 import re
 import subprocess
@@ -108,7 +109,7 @@ def test_the_pages_text_follows_the_methods_shown(tmp_path, capsys):
     for absent in ("offset limiting", "Figure 5", "iterative_robust", "occlusion"):
         assert absent not in page, absent
     for name in ("parallax", "iterative", "exact"):
-        assert f"<li><b>{name}</b>: {registry.get(name).summary}" in page
+        assert f"<li><b>{name}</b>: {html.escape(registry.get(name).summary)}" in page
     full = tmp_path / "f.png"
     assert main(["compare", "-o", str(full), *TINY]) == 0
     assert "The paper's Figure 5" in full.with_suffix(".html").read_text()
@@ -141,9 +142,11 @@ def test_precomputation_is_timed_apart_from_the_trace(monkeypatch, capsys, tmp_p
 
     method = registry.get("cone")
 
-    def slow_prepare(field, **params):
+    def slow_prepare(field, **params):  # a precomputation that takes 0.4 s, and says so
+        start = time.perf_counter()
         time.sleep(0.4)
-        return method.prepare(field, **params)
+        data, report = method.prepare(field, **params)
+        return data, dataclasses.replace(report, seconds=time.perf_counter() - start)
 
     monkeypatch.setitem(registry._REGISTRY, "cone",
                         dataclasses.replace(method, prepare=slow_prepare))
@@ -175,3 +178,25 @@ def test_compare_on_the_gl_backend(tmp_path, capsys):
     # gl's exact against the CPU's: float32 against float64, a small fraction of a texel
     assert rows["exact"] < 0.05 and rows["pom"] > rows["exact"]
     assert out.exists() and out.with_suffix(".html").exists()
+
+
+def test_a_message_shows_while_a_precomputation_runs(monkeypatch, tmp_path, capsys):
+    from reliefkit import _progress
+
+    monkeypatch.setattr(registry, "_PREPARED", {})
+    shown = []
+    real = _progress.status
+
+    def recording(message, **options):
+        shown.append(message)
+        return real(message, enabled=True)  # stderr is no terminal here: shown as a line
+
+    monkeypatch.setattr(_progress, "status", recording)
+    assert main(["compare", "--methods", "cone,pom,exact", "-o", str(tmp_path / "c.png"),
+                 *TINY]) == 0
+    assert [m.split(":")[0] for m in shown] == ["exact", "cone"]  # pom precomputes nothing
+    err = capsys.readouterr().err
+    assert "reliefkit: cone: precomputing its data for the 64x64 map" in err
+    assert main(["compare", "--methods", "cone,exact", "-o", str(tmp_path / "d.png"),
+                 *TINY]) == 0
+    assert len(shown) == 2  # built once: the second comparison starts at once

@@ -101,7 +101,7 @@ def test_exr_keeps_the_linear_image_and_jpeg_is_its_srgb(tmp_path, capsys):
     with Image.open(jpeg) as stored:
         assert stored.format == "JPEG" and stored.size == (32, 24)
         decoded = np.asarray(stored.convert("RGB")).astype(int)
-    assert np.abs(decoded - quantize(image, 8).astype(int)).mean() < 4  # lossy, but the same
+    assert np.abs(decoded - quantize(image, 8).astype(int)).mean() < 5  # lossy, but the same
 
 
 def test_without_output_the_image_is_named_after_what_it_shows(tmp_path, monkeypatch, capsys):

@@ -171,6 +171,7 @@ def test_the_scale_defaults_to_each_materials_own(tmp_path, capsys):
     assert main(["sweep", "-o", str(db), "--method", "parallax", "--material", "sine",
                  "--material", "cones", "--theta", "60", "--resolution", "8", "--texture-size",
                  "16", "--no-images", "--workers", "1"]) == 0
+    capsys.readouterr()
     assert main(["results", str(db), "--format", "json", "--columns", "material,scale,size"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert sorted((r["material"], r["scale"], r["size"]) for r in rows) == [

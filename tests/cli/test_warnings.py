@@ -20,9 +20,12 @@ def _lines(err: str) -> list[str]:
     return [line for line in err.splitlines() if line.strip()]
 
 
-@pytest.mark.parametrize("command", [["methods", "--json"], ["methods"], ["ops", "--json"],
-                                     ["materials"], ["render", "--help"]])
-def test_a_closed_pipe_ends_the_command_quietly(command):
+@pytest.mark.parametrize(("command", "code"), [
+    (["methods", "--json"], BROKEN_PIPE), (["methods"], BROKEN_PIPE),
+    (["ops", "--json"], BROKEN_PIPE), (["materials"], BROKEN_PIPE),
+    (["render", "--help"], 0),  # argparse itself ignores a failed write of its help
+])
+def test_a_closed_pipe_ends_the_command_quietly(command, code):
     read, write = os.pipe()
     os.close(read)  # the reader is gone before anything is written: every write fails
     try:
@@ -30,7 +33,7 @@ def test_a_closed_pipe_ends_the_command_quietly(command):
                               stderr=subprocess.PIPE, text=True, timeout=120)
     finally:
         os.close(write)
-    assert done.returncode == BROKEN_PIPE, done.stderr
+    assert done.returncode == code, done.stderr
     assert done.stderr == ""
 
 

@@ -98,9 +98,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     with _one_line_warnings():
         try:
-            parser = build_parser()
-            args = parser.parse_args(argv)
-            return int(args.func(args) or 0)
+            try:
+                parser = build_parser()
+                args = parser.parse_args(argv)
+                return int(args.func(args) or 0)
+            finally:
+                sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
         except BrokenPipeError:
             _quiet_stdout()
             return BROKEN_PIPE

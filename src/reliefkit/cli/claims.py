@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 
-from rich.console import Console
 from rich.table import Table
 
 from ._common import add_deprecated_alias
+from ._console import Console
 
 EXAMPLE = """examples:
   reliefkit claims                                   # every built-in material, 30–85°

@@ -19,7 +19,6 @@ from typing import Any
 
 import numpy as np
 from rich import box
-from rich.console import Console
 from rich.table import Table
 
 from .. import methods as registry
@@ -33,6 +32,7 @@ from ._common import (
     prepare_method,
     progress_bar,
 )
+from ._console import Console
 from ._material import add_material_options, load_material, material_label
 from ._scene import add_scene_options, scene_from_args
 from .compare_page import LABELS, figure_png, page_html, title  # noqa: F401  (re-exported)

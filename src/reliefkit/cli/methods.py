@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 
-from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
 from .. import methods as registry
+from ._console import Console
 
 
 def add_parser(sub) -> None:

@@ -7,11 +7,11 @@ import json
 import re
 
 from rich import box
-from rich.console import Console
 from rich.table import Table
 
 from .. import methods as registry
 from .. import ops, shaders
+from ._console import Console
 
 
 def add_parser(sub) -> None:

@@ -13,7 +13,8 @@ def add_parser(sub) -> None:
         "comparisons, the settings and the software versions of a sweep.",
         epilog="example: reliefkit report results.db -o report/",
     )
-    parser.add_argument("database", metavar="DB")
+    parser.add_argument("database", metavar="DB",
+                        help="the results database (SQLite) written by `reliefkit sweep -o DB`")
     parser.add_argument("-o", "--output", required=True, metavar="FOLDER",
                         help="folder for index.html (created when its parent exists)")
     parser.add_argument("--force", action="store_true", help="replace an existing report")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rich.console import Console
 from rich.table import Table
 
 from .. import materials
@@ -13,6 +12,7 @@ from ..methods.rays import REFERENCE_PLANES
 from ..scene import DEFAULT_VIEW
 from . import CLIError
 from ._common import add_deprecated_alias
+from ._console import Console
 
 EXAMPLE = """examples:
   reliefkit turntable --material bricks --method offset_limiting --method iterative \\

@@ -82,7 +82,7 @@ def save_png(path: str | os.PathLike[str], image: npt.ArrayLike, *, bits: int = 
     return target
 
 
-def save_jpeg(path: str | os.PathLike[str], image: npt.ArrayLike, *, quality: int = 92) -> Path:
+def save_jpeg(path: str | os.PathLike[str], image: npt.ArrayLike, *, quality: int = 95) -> Path:
     """Write a linear RGB image (H, W, 3) as an sRGB JPEG (8-bit, Pillow), atomically."""
     from PIL import Image
 
@@ -90,7 +90,9 @@ def save_jpeg(path: str | os.PathLike[str], image: npt.ArrayLike, *, quality: in
         raise ValueError(f"JPEG quality must lie in [1, 100], got {quality!r}")
     target = Path(path)
     buffer = io.BytesIO()
-    Image.fromarray(quantize(image, 8), "RGB").save(buffer, format="JPEG", quality=int(quality))
+    # 4:4:4: a render's colour edges are what it is looked at for; no chroma subsampling
+    Image.fromarray(quantize(image, 8), "RGB").save(buffer, format="JPEG", quality=int(quality),
+                                                    subsampling=0)
     write_bytes(target, buffer.getvalue())
     return target
 
