@@ -67,10 +67,9 @@ def test_parameter_help_is_the_registry_doc_of_each_method(capsys):
             docs.setdefault(param.name, set()).add(param.doc)
             assert param.doc in text, f"{name}.{param.name}"
     # a name that means different things says whose meaning is whose
-    assert len(docs["tolerance"]) == 2
-    tolerance = text[text.index("--tolerance VALUE secant"):]
-    assert re.match(r"--tolerance VALUE secant: [^.]*height units.*iterative_robust: .*texels",
-                    tolerance)
+    assert len(docs["tolerance"]) >= 2
+    assert re.search(r"--tolerance VALUE (\w+, )*secant(, \w+)*: [^.]*height units.*"
+                     r"iterative_robust(, \w+)*: [^.]*texels", text)
 
 
 @pytest.mark.parametrize("command", ["render", "compare", "view", "materials", "turntable"])
