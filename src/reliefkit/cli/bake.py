@@ -10,7 +10,8 @@ from .. import materials
 from ..bake import bake, shader_methods, steps
 from ..methods.rays import REFERENCE_PLANES
 from . import CLIError
-from ._common import MIN_SIDE, READ_ERRORS, add_param_options, params_by_method, progress_bar
+from ._common import add_param_options, params_by_method, progress_bar
+from ._material import MIN_SIDE, READ_ERRORS
 
 
 def add_parser(sub) -> None:
