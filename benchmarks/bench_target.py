@@ -1,39 +1,148 @@
-"""DESIGN §4's one target for ``iterative_robust``, on every built-in material.
+"""DESIGN §4's target for ``iterative_robust``: cost per warp against each peer's cheapest setting.
 
-Per material × view angle (60°, 75°, 85°) × scale (0.05, 0.1), on parallel rays from a grid of
-start points over one tile (azimuth 30°): iterative_robust's share of pixels more than 1 texel
-off ``exact`` and its mean fetches; the cheapest peer setting (``pom``, ``relief``, ``secant``,
-``cone`` with fixed layers 1…128) that reaches ≤ 1 %; the ratio of mean fetches (against the
-cheapest peer at 128 layers where no peer setting reaches 1 %); whether the target (≤ 1 % and
-ratio ≤ 0.5) is met; and the paper's ``iterative`` from the bottom and the top plane beside it.
+    .venv/bin/python benchmarks/bench_target.py [--texture-size 512] [--side 64] [--patches 4]
+        [--materials bricks,fbm,...] [--thetas 30,45,60,75,85] [--scales 0.02,0.05,0.1]
+        [--state benchmarks/results/target.jsonl] [--markdown FILE] [--fronts DIR]
 
-Run: ``.venv/bin/python benchmarks/bench_target.py [--size 256] [--resolution 128]`` (under half a
-minute on two idle cores; several minutes when they are busy).
+Per built-in material × scale × view angle (azimuth 30°), on rays one texel apart — ``--patches``
+square patches of ``--side``² rays at seeded places on the tile, each a whole number of 8×4
+blocks (:mod:`reliefkit.evaluate.cost`) — it measures ``iterative_robust`` at its defaults (share
+of rays more than 1 texel off ``exact``, mean and block-max fetches) and, for each peer (``pom``,
+``relief``, ``secant``, ``cone``, ``qdm``, ``maxmip``), the smallest fixed layer/step count in
+1…256 that keeps the share ≤ 1 %, found by bisection (error falls as the count grows). The
+cheapest of those by block max is the one compared against: the target holds where the share is
+≤ 1 % and the ratio of block maxima is ≤ 1.0 (≤ 0.5 at θ ≥ 75°); where no peer setting reaches
+1 %, the ratio is taken against the peers at 256.
+
+Each finished case is appended to ``--state`` (JSON lines), so a stopped run resumes where it
+stopped. ``--markdown`` writes the table (and a summary) for docs/results.md; ``--fronts``
+writes the error–cost front plots of every method for a few cases.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 import time
+from pathlib import Path
 
-from reliefkit.cli.claims import print_target
-from reliefkit.evaluate.claims import TARGET_SCALES, TARGET_THETAS, target_table
+import reliefkit as rk
+from reliefkit._atomic import write_text
+from reliefkit.evaluate.cost import TARGET_SCALES, TARGET_THETAS, WarpBench, target_row
+
+
+def floats(text: str) -> list[float]:
+    return [float(x) for x in text.split(",") if x]
+
+
+def load_state(path: Path) -> dict[tuple, dict]:
+    done = {}
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # a line cut off by a stop: measured again
+            done[(row["material"], row["scale"], row["theta"])] = row
+    return done
+
+
+def markdown(rows: list[dict], args: argparse.Namespace) -> str:
+    met = sum(r["met"] for r in rows)
+    accurate = sum(r["share_over_1"] <= 0.01 for r in rows)
+    grazing = [r for r in rows if r["theta"] >= 75.0]
+    lines = [
+        f"`python benchmarks/bench_target.py --texture-size {args.texture_size} --side "
+        f"{args.side} --patches {args.patches}` — {args.patches} patches of {args.side}² rays one "
+        f"texel apart per case, materials at {args.texture_size}², azimuth 30°; each peer's "
+        "cheapest count in 1…256 by bisection.",
+        "",
+        f"- accuracy (≤ 1 % of rays > 1 texel): **{accurate} of {len(rows)}** cases",
+        f"- the whole target (accuracy and the block-max ratio): **{met} of {len(rows)}**",
+        f"- ratio ≤ 1.0 at θ < 75°: {sum(r['ratio'] <= 1.0 for r in rows if r['theta'] < 75)} "
+        f"of {sum(r['theta'] < 75 for r in rows)}; ratio ≤ 0.5 at θ ≥ 75°: "
+        f"{sum(r['ratio'] <= 0.5 for r in grazing)} of {len(grazing)}; ratio ≤ 1.0 at θ ≥ 75°: "
+        f"{sum(r['ratio'] <= 1.0 for r in grazing)} of {len(grazing)}",
+        "",
+        "| material | s | θ | robust > 1 texel | robust mean / block max | cheapest peer "
+        "(block max, mean) | ratio (block max) | bound | met |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        reached = "" if r["peer_reached"] else " (none reaches 1 %: at 256)"
+        lines.append(
+            f"| {r['material']} | {r['scale']:g} | {r['theta']:.0f}° | "
+            f"{100 * r['share_over_1']:.2f} % | {r['fetches_mean']:.1f} / "
+            f"{r['fetches_block_max']:.1f} | {r['versus']}{reached} ({r['versus_block_max']:.1f}, "
+            f"{r['versus_mean']:.1f}) | {r['ratio']:.2f} | ≤ {r['bound']:.1f} | "
+            f"{'yes' if r['met'] else 'no'} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_fronts(args: argparse.Namespace, fields: dict[str, rk.HeightField]) -> None:
+    from reliefkit.evaluate.fronts import fronts, plot_fronts
+
+    chosen = [(m, s, t) for m in ("bricks", "fbm", "gravel_photo") if m in fields
+              for s, t in ((0.05, 45.0), (0.05, 75.0), (0.1, 85.0))]
+    cases = []
+    for material, scale, theta in chosen:
+        bench = WarpBench(fields[material], patches=args.patches, side=args.side)
+        cases.append((f"{material}, s = {scale:g}, θ = {theta:.0f}°",
+                      fronts(bench, theta, scale)))
+        print(f"fronts: {material} s={scale:g} θ={theta:.0f}", file=sys.stderr, flush=True)
+    out = Path(args.fronts)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"wrote {plot_fronts(cases, out / 'fronts.png')}", file=sys.stderr)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--size", type=int, default=256, help="material size in texels")
-    parser.add_argument("--resolution", type=int, default=128, help="rays per side")
-    parser.add_argument("--material", action="append", help="only these materials")
-    parser.add_argument("--method", default="iterative_robust")
+    parser.add_argument("--texture-size", type=int, default=512)
+    parser.add_argument("--side", type=int, default=64, help="rays per side of a patch")
+    parser.add_argument("--patches", type=int, default=4)
+    parser.add_argument("--materials", default=",".join(rk.materials.names()))
+    parser.add_argument("--thetas", type=floats, default=list(TARGET_THETAS))
+    parser.add_argument("--scales", type=floats, default=list(TARGET_SCALES))
+    parser.add_argument("--state", default="benchmarks/results/target.jsonl")
+    parser.add_argument("--markdown", help="write the table for docs/results.md here")
+    parser.add_argument("--fronts", help="write the error-cost front plots into this folder")
     args = parser.parse_args()
+    state = Path(args.state)
+    state.parent.mkdir(parents=True, exist_ok=True)
+    done = load_state(state)
+    materials = [m for m in args.materials.split(",") if m]
+    fields = {m: rk.materials.builtin(m, size=args.texture_size).height for m in materials}
     start = time.perf_counter()
-    rows = target_table(args.material, thetas=TARGET_THETAS, scales=TARGET_SCALES,
-                        size=args.size, resolution=args.resolution, method=args.method)
-    print(f"{args.method}: {args.resolution}² rays, materials at {args.size}² texels, "
-          f"azimuth 30°")
-    print_target(rows)
-    print(f"({time.perf_counter() - start:.0f} s)")
+    rows = []
+    total = len(materials) * len(args.scales) * len(args.thetas)
+    for material in materials:
+        bench = None
+        for scale in args.scales:
+            for theta in args.thetas:
+                key = (material, scale, theta)
+                if key not in done:
+                    if bench is None:
+                        bench = WarpBench(fields[material], patches=args.patches,
+                                          side=args.side)
+                    row = target_row(bench, material, theta, scale).as_dict()
+                    with state.open("a") as f:
+                        f.write(json.dumps(row) + "\n")
+                    done[key] = row
+                row = done[key]
+                rows.append(row)
+                print(f"[{len(rows)}/{total}] {material} s={scale:g} θ={theta:.0f}°: "
+                      f"{100 * row['share_over_1']:.2f} % > 1 texel, block max "
+                      f"{row['fetches_block_max']:.1f} vs {row['versus']} "
+                      f"{row['versus_block_max']:.1f}: ratio {row['ratio']:.2f} "
+                      f"{'met' if row['met'] else 'not met'}", file=sys.stderr, flush=True)
+    table = markdown(rows, args)
+    sys.stdout.write(table)
+    if args.markdown:
+        write_text(args.markdown, table)
+    if args.fronts:
+        plot_fronts(args, fields)
+    print(f"({time.perf_counter() - start:.0f} s)", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -67,9 +67,10 @@ def test_parameter_help_is_the_registry_doc_of_each_method(capsys):
             docs.setdefault(param.name, set()).add(param.doc)
             assert param.doc in text, f"{name}.{param.name}"
     # a name that means different things says whose meaning is whose
-    assert len(docs["tolerance"]) >= 2
-    assert re.search(r"--tolerance VALUE (\w+, )*secant(, \w+)*: [^.]*height units.*"
-                     r"iterative_robust(, \w+)*: [^.]*texels", text)
+    assert len(docs["max_iterations"]) >= 2
+    flat = " ".join(text.split())
+    assert re.search(r"--max-iterations VALUE iterative: loop steps at most[^.]*\. qdm: descent "
+                     r"steps at most[^.]*\. maxmip: steps at most", flat)
 
 
 @pytest.mark.parametrize("command", ["render", "compare", "view", "materials", "turntable"])

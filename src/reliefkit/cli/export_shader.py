@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
         if output.is_dir():
             raise CLIError(f"{output} is a folder; give a file name")
         if not output.parent.is_dir():
-            raise CLIError(f"cannot write {output}: the folder {output.parent} does not exist")
+            raise CLIError(f"cannot write {output}: folder {str(output.parent)!r} does not exist")
     text = export(args.method, args.target, depth_map=args.depth_map)
     if output is None:
         sys.stdout.write(text)

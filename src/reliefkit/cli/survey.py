@@ -147,11 +147,12 @@ def run_serve(args: argparse.Namespace) -> int:
         raise CLIError(f"--port must be in 0 … 65535, got {args.port}")
     server = SurveyServer(args.study, host=args.host, port=args.port, token=args.token,
                           verbose=args.verbose)
-    print(f"serving {server.study.path} at {server.url} ({server.store.count()} responses "
-          "stored so far); Ctrl-C stops", flush=True)
     # a service manager's SIGTERM stops as gently as Ctrl-C: answers in flight are finished
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
+        server.start()  # listening before the link is printed: a client may use it at once
+        print(f"serving {server.study.path} at {server.url} ({server.store.count()} responses "
+              "stored so far); Ctrl-C stops", flush=True)
         server.serve_forever()
     except KeyboardInterrupt:
         print("stopped", file=sys.stderr)

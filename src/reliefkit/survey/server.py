@@ -14,6 +14,7 @@ import asyncio
 import logging
 import os
 import re
+import signal
 import socket
 import sys
 import threading
@@ -197,11 +198,18 @@ class SurveyServer:
         """Serve in a background thread (for tests and notebooks); :meth:`stop` ends it."""
         if self._thread is not None:
             raise RuntimeError("the server is already running")
-        self._loop = asyncio.new_event_loop()
-        ready, failure = threading.Event(), []
-        self._thread = threading.Thread(target=self._run, args=(ready, failure),
-                                        name="reliefkit-survey", daemon=True)
-        self._thread.start()
+        # no Ctrl-C while the loop is half made (a half-made loop fails again when collected);
+        # the serving thread inherits the mask, so signals keep going to the main thread
+        masked = {signal.SIGINT, signal.SIGTERM}
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, masked)
+        try:
+            self._loop = asyncio.new_event_loop()
+            ready, failure = threading.Event(), []
+            self._thread = threading.Thread(target=self._run, args=(ready, failure),
+                                            name="reliefkit-survey", daemon=True)
+            self._thread.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         ready.wait()
         if failure:
             self._thread.join()
