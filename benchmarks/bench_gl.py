@@ -8,6 +8,12 @@ the method's arithmetic and control flow over its memory traffic (target ≤ 1.3
 
     .venv/bin/python benchmarks/bench_gl.py                  # 1920x1080
     .venv/bin/python benchmarks/bench_gl.py --size 480x270   # a quick run
+    .venv/bin/python benchmarks/bench_gl.py --size 960x540 --view 70 --versus pom \
+        --method iterative_robust                             # DESIGN §4's frame-time target
+
+``--versus M`` also times method M's scene pass at its defaults on the same frame, interleaved
+with each method's own (A, B, A, B, …), and prints the ratio of the two frame times: DESIGN §4
+asks ≤ 1.2 of ``pom``'s for ``iterative_robust``.
 """
 
 from __future__ import annotations
@@ -52,7 +58,8 @@ def time_passes(passes: list[ScenePass], repeat: int, clock) -> list[float]:
 
 
 def bench(size: tuple[int, int], names: list[str], *, material: str, texture_size: int,
-          view: float, repeat: int, clock=time.perf_counter) -> list[dict]:
+          view: float, repeat: int, clock=time.perf_counter,
+          versus: str | None = None) -> list[dict]:
     width, height = size
     scene = make_scene(view, 30, width=width, height=height)
     rays = generate_rays(scene)
@@ -77,12 +84,22 @@ def bench(size: tuple[int, int], names: list[str], *, material: str, texture_siz
                     seconds, base_seconds = time_passes([method_pass, baseline], repeat,
                                                                clock)
                     base_frame = baseline.read()
+                versus_seconds = None
+                if versus is not None:
+                    other = registry.get(versus).resolve({})
+                    with ScenePass(scene, mat, versus, other, **options) as versus_pass:
+                        seconds_again, versus_seconds = time_passes([method_pass, versus_pass],
+                                                                    repeat, clock)
             same = np.array_equal(base_frame.hit[..., 1][covered], fetches[covered])
             rows.append({
                 "method": name, "ms": 1000 * seconds, "fetch_only_ms": 1000 * base_seconds,
                 "ratio": seconds / base_seconds,
                 "mean_fetches": float(fetches[covered].mean()) if covered.any() else 0.0,
                 "baseline_fetches_match": bool(same),
+                **({} if versus_seconds is None else {
+                    "versus": versus, "versus_ms": 1000 * versus_seconds,
+                    "ms_again": 1000 * seconds_again,
+                    "versus_ratio": seconds_again / versus_seconds}),
             })
             progress.advance(task)
     return rows
@@ -99,6 +116,8 @@ def main(argv=None) -> int:
     parser.add_argument("--clock", choices=("auto", "wall", "cpu"), default="auto",
                         help="wall time, or CPU time of the process (auto: cpu on a software "
                         "renderer, whose threads are this process's, wall otherwise)")
+    parser.add_argument("--versus", help="also time this method's pass on the same frame, "
+                        "interleaved, and print the ratio of frame times")
     parser.add_argument("--json", help="also write the rows as JSON here")
     args = parser.parse_args(argv)
     width, height = (int(x) for x in args.size.lower().split("x"))
@@ -111,7 +130,7 @@ def main(argv=None) -> int:
     clock = time.process_time if clock_name == "cpu" else time.perf_counter
     rows = bench((width, height), names, material=args.material,
                  texture_size=args.texture_size, view=args.view, repeat=args.repeat,
-                 clock=clock)
+                 clock=clock, versus=args.versus)
     table = Table(title=f"GL frame time ({clock_name} clock), {width}x{height}, "
                         f"{args.material} {args.texture_size}², θ = {args.view:g}°, {renderer}")
     for column in ("method", "ms/frame", "fetch-only ms", "ratio", "mean fetches",
@@ -122,6 +141,11 @@ def main(argv=None) -> int:
                       f"{row['ratio']:.2f}", f"{row['mean_fetches']:.2f}",
                       "yes" if row["baseline_fetches_match"] else "NO")
     Console(width=120).print(table)
+    for row in rows:
+        if "versus" in row:
+            print(f"{row['method']}: {row['ms_again']:.1f} ms/frame vs {row['versus']} "
+                  f"{row['versus_ms']:.1f} ms/frame in the same run: ratio "
+                  f"{row['versus_ratio']:.2f}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:
             json.dump({"renderer": renderer, "clock": clock_name, "size": [width, height],

@@ -82,12 +82,12 @@ SOLVE_CELLS = 2
 
 @device
 def _height_cone(texture, wrap, u, v):
-    """Height and conservative cone ratio at (u, v): one read of the RG map (one fetch).
+    """Height and encoded cone ``g = c/(1 + c)`` at (u, v): one read of the RG map (one fetch).
 
-    G holds ``g = c/(1 + c)`` (:func:`reliefkit.materials.conemap.encode_ratio`).
+    The kernel never decodes ``c``: the cone step's gain is ``g/(g·V_h + s·sin θ·(1 − g))``, and
+    the check of a step's cover multiplies through by ``1 − g`` (``g = 1``: nothing rises).
     """
-    h, g = bilinear_rg(texture, wrap, u, v)
-    return h, (g / (1.0 - g) if g < 1.0 else math.inf)
+    return bilinear_rg(texture, wrap, u, v)
 
 
 @kernel
@@ -101,6 +101,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         wu = s * vu[k]
         wv = s * vv[k]
         t_max = s / a
+        inv_a = 1.0 / a
         r = b / a  # uv travel per unit of ray height H
         per_t = math.sqrt((vu[k] * cols) ** 2 + (vv[k] * rows) ** 2)  # texels per unit t
         per_h = per_t * t_max  # texels per unit of H
@@ -109,7 +110,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         if per_h <= 2.0 * budget:
             # 1. the whole ray spans at most 2·budget texels: any point of it is within budget
             # of the hit, and Kaneko's step from its middle gives the depth (one fetch)
-            h, c = _height_cone(texture, wrap, p0u[k] + 0.5 * t_max * vu[k],
+            h, _ = _height_cone(texture, wrap, p0u[k] + 0.5 * t_max * vu[k],
                                 p0v[k] + 0.5 * t_max * vv[k])
             t_out[k] = s * h / a
             fetches[k] = 1
@@ -117,76 +118,82 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
             converged[k] = True
             continue
         floor_h = budget / per_h  # the shortest step, budget texels along the ray
-        # 2. the top of the relief volume
+        # 2. the top of the relief volume; every pass of the loop makes one fetch
         ray_h = 1.0
         pu = p0u[k] + t_max * vu[k]
         pv = p0v[k] + t_max * vv[k]
-        h, c = _height_cone(texture, wrap, pu, pv)
-        n_fetch += 1
-        d = h - ray_h
         t = t_max
+        d = -1.0
         bracket = False
         t_a = t_max
-        d_a = d
+        d_a = -1.0
         top_a = t_max  # the bracket's upper end, tightened to the last cone's boundary
+        h_a = 1.0
+        pu_a = pu
+        pv_a = pv
+        drop_c = 0.0
+        mode = 0  # what was fetched: 0 the top, 1 a step's landing, 2 a cone's boundary
         plain = False  # after going back to a cone's boundary: one step without overrelax
-        if d >= 0.0:
-            done = True  # the top is on the surface (h = 1)
-        while not done and n_fetch < max_steps:
+        while n_fetch < max_steps:
+            h, c = _height_cone(texture, wrap, pu, pv)
+            n_fetch += 1
+            d = h - ray_h
+            t = t_max * ray_h  # (5) keeps t·V_h = s·H, as in ``iterative``
+            if d >= 0.0:
+                # under the surface after a step: a bracket; on it at the top (h = 1) or at a
+                # cone's boundary (the cone is empty): the hit itself
+                bracket = mode == 1
+                done = mode != 1
+                break
+            if mode == 1:
+                cover = (h_a - drop_c) - ray_h  # the part of the step the first cone missed
+                # covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
+                if cover > 0.0 and not c * (-d + cover) > cover * r * (1.0 - c):
+                    if cover * per_h <= SOLVE_CELLS:
+                        found, t_root, read = solve_segment(heights, wrap, p0u[k], p0v[k], vu[k],
+                                                            vv[k], a, s, top_a, t,
+                                                            SOLVE_CELLS + 2)
+                        n_fetch += read
+                        if found:
+                            t = t_root
+                            done = True
+                            break
+                    else:
+                        # too long to solve: back to the cone's boundary (fetched next pass),
+                        # then a plain cone step from there
+                        step = -drop_c * inv_a
+                        ray_h = h_a + step * a
+                        pu = pu_a + step * wu
+                        pv = pv_a + step * wv
+                        mode = 2
+                        plain = True
+                        continue
+            # a point known above the surface, with nothing missed above it: the next step
             if -d < threshold:
                 done = True
                 break
             gap = -d
-            # 3. the conservative cone step, and 4. the step taken: longer, at least budget texels
-            gain_c = c / (c * a + b) if c < math.inf else 1.0 / a
-            drop_c = gain_c * gap * a
-            drop = max((1.0 if plain else overrelax) * drop_c, floor_h)
+            # 3. the conservative cone step (its drop in H), 4. the step taken: longer, at least
+            # budget texels along the ray; no overrelax where nothing rises anywhere (g = 1):
+            # the cone step lands on the highest plane, which the relief may touch
+            drop_c = c * gap * a / (c * a + b * (1.0 - c))
+            drop = max((1.0 if plain or c >= 1.0 else overrelax) * drop_c, floor_h)
             plain = False
-            gain = drop / (gap * a)
+            step = -drop * inv_a  # γ·d: the paper's update with this gain
             t_a = t
             d_a = d
-            top_a = s * (ray_h - drop_c) / a
+            top_a = t_max * (ray_h - drop_c)
             pu_a = pu
             pv_a = pv
             h_a = ray_h
-            pu = pu + gain * d * wu  # formula (4)
-            pv = pv + gain * d * wv
-            ray_h = ray_h + gain * d * a  # formula (5)
+            pu = pu + step * wu  # formula (4)
+            pv = pv + step * wv
+            ray_h = ray_h + step * a  # formula (5)
             if ray_h <= 0.0:
                 ray_h = 0.0
                 pu = p0u[k]
                 pv = p0v[k]
-            h, c = _height_cone(texture, wrap, pu, pv)
-            n_fetch += 1
-            d = h - ray_h
-            t = s * ray_h / a  # (5) keeps t·V_h = s·H, as in ``iterative``
-            if d >= 0.0:
-                bracket = True
-                break
-            cover = (h_a - drop_c) - ray_h  # the part of the step the first cone did not cover
-            if cover <= 0.0 or c * (-d + cover) > cover * r:
-                continue
-            # the landing point's cone does not cover it either
-            cells = cover * per_h
-            if cells <= SOLVE_CELLS:
-                found, t_root, read = solve_segment(heights, wrap, p0u[k], p0v[k], vu[k], vv[k], a,
-                                                    s, top_a, t, SOLVE_CELLS + 2)
-                n_fetch += read
-                if found:
-                    t = t_root
-                    done = True
-                continue
-            # too long to solve: back to the cone's boundary, a plain cone step from there
-            ray_h = h_a - drop_c
-            pu = pu_a + gain_c * (-gap) * wu
-            pv = pv_a + gain_c * (-gap) * wv
-            h, c = _height_cone(texture, wrap, pu, pv)
-            n_fetch += 1
-            d = h - ray_h
-            t = s * ray_h / a
-            plain = True
-            if d >= 0.0:  # touching the surface at the cone's boundary
-                done = True
+            mode = 1
         if bracket:
             # 5. the secant gain inside [t_b, t_a]; the root lies below the cone's boundary
             t_b = t
@@ -203,7 +210,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                 t_s = estimate
                 pu = p0u[k] + t_s * vu[k]
                 pv = p0v[k] + t_s * vv[k]
-                h, c = _height_cone(texture, wrap, pu, pv)
+                h, _ = _height_cone(texture, wrap, pu, pv)
                 n_fetch += 1
                 d = h - t_s * a / s
                 if abs(d) < threshold:

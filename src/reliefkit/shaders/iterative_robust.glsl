@@ -13,7 +13,8 @@
 //  5. once under the surface, the secant gain in the bracket (regula falsi, Illinois rule) until
 //     the bracket spans 2·budget texels or the last correction was under budget/2 texels.
 // rk_cone_map: RG, R = height, G = g = c/(1 + c) of the conservative cone ratio c (1: no relief
-// rises anywhere), 16-bit unorm, G rounded down; (h, g) is one read, one fetch. The exact cell
+// rises anywhere), 16-bit unorm, G rounded down; (h, g) is one read, one fetch. The gain is
+// written in g, so c is never decoded: γ_c·V.z = g/(g·V.z + s·sin θ·(1 − g)). The exact cell
 // solve reads the same heights (R) with texelFetch, one patch read per cell.
 #define RK_CELL_TEXTURE rk_cone_map
 #include "include/ray.glsl"
@@ -21,13 +22,6 @@
 #include "include/cells.glsl"
 
 const int RK_SOLVE_CELLS = 2;
-const float RK_WIDE = 3.0e38;
-
-// height and conservative cone ratio at p (one fetch)
-vec2 rk_height_ratio(vec2 p) {
-    vec2 hg = rk_height_cone(p);
-    return vec2(hg.x, hg.y < 1.0 ? hg.y / (1.0 - hg.y) : RK_WIDE);
-}
 
 // the largest root on [t_lo, t_hi], solving each cell the segment crosses (one fetch each)
 bool rk_solve_segment(RkRay ray, float t_hi, float t_lo, int max_cells, out float t) {
@@ -71,79 +65,105 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float b = s * length(ray.V.xy);  // s·sin θ
     vec2 w = s * ray.V.xy;
     float t_max = ray.t_max;
+    float inv_a = 1.0 / a;
     float r = b / a;  // uv travel per unit of ray height H
     float per_t = length(ray.V.xy * vec2(textureSize(rk_cone_map, 0)));  // texels per unit t
     float per_h = per_t * t_max;
     if (per_h <= 2.0 * budget) {
         // 1. any point of this ray is within budget of the hit; Kaneko's step from its middle
-        float h = rk_height_ratio(ray.p0 + 0.5 * t_max * ray.V.xy).x;
+        float h = rk_height_cone(ray.p0 + 0.5 * t_max * ray.V.xy).x;
         return rk_hit(s * h / a, rk_fetches - before, true);
     }
     float floor_h = budget / per_h;  // the shortest step, budget texels along the ray
-    // 2. the top of the relief volume
+    // 2. the top of the relief volume; every pass of the descent makes one fetch
     float ray_h = 1.0;
     vec2 P = ray.p0 + t_max * ray.V.xy;
-    vec2 hc = rk_height_ratio(P);
-    float d = hc.x - ray_h;
     float t = t_max;
-    bool done = d >= 0.0;  // the top is on the surface (h = 1)
+    float d = -1.0;
+    bool done = false;
     bool bracket = false;
-    bool plain = false;
     float t_a = t_max;
-    float d_a = d;
+    float d_a = -1.0;
     float top_a = t_max;  // the bracket's upper end, tightened to the last cone's boundary
-    while (!done && rk_fetches - before < max_steps) {
-        if (-d < threshold) {
-            done = true;
-            break;
-        }
-        float gap = -d;
-        // 3. the conservative cone step, and 4. the step taken
-        float gain_c = hc.y < RK_WIDE ? hc.y / (hc.y * a + b) : 1.0 / a;
-        float drop_c = gain_c * gap * a;
-        float drop = max((plain ? 1.0 : overrelax) * drop_c, floor_h);
-        plain = false;
-        float gain = drop / (gap * a);
-        t_a = t;
-        d_a = d;
-        top_a = s * (ray_h - drop_c) / a;
-        vec2 P_a = P;
-        float h_a = ray_h;
-        P += gain * d * w;          // the paper's update, formula (4)
-        ray_h += gain * d * a;      // formula (5)
-        if (ray_h <= 0.0) {
-            ray_h = 0.0;
-            P = ray.p0;
-        }
-        hc = rk_height_ratio(P);
-        d = hc.x - ray_h;
-        t = s * ray_h / a;  // (5) keeps t·V.z = s·H, as in `iterative`
-        if (d >= 0.0) {
-            bracket = true;
-            break;
-        }
-        float cover = (h_a - drop_c) - ray_h;  // the part of the step the first cone missed
-        if (cover <= 0.0 || hc.y * (-d + cover) > cover * r) {
-            continue;
-        }
-        if (cover * per_h <= float(RK_SOLVE_CELLS)) {
-            float root;
-            if (rk_solve_segment(ray, top_a, t, RK_SOLVE_CELLS + 2, root)) {
-                t = root;
-                done = true;
+    float h_a = 1.0;
+    vec2 P_a = P;
+    float drop_c = 0.0;
+    int mode = 0;  // what is fetched next: 0 the top, 1 a step's landing, 2 a cone's boundary,
+                   // 3 nothing (the landing's exact solve found no root: step on from it)
+    bool plain = false;  // after going back to a cone's boundary: one step without overrelax
+    vec2 hc = vec2(0.0);
+    // The exact solve of a step's uncovered part sits outside the descent loop, which leaves
+    // to run it and comes back: its code is long, and a SIMD group would otherwise carry it
+    // through every step. The fetches are the CPU kernel's, in its order.
+    for (int pass = 0; pass < max_steps && !done && !bracket; ++pass) {
+        bool solve = false;
+        while (rk_fetches - before < max_steps) {
+            if (mode != 3) {
+                hc = rk_height_cone(P);
+                d = hc.x - ray_h;
+                t = t_max * ray_h;  // (5) keeps t·V.z = s·H, as in `iterative`
+                if (d >= 0.0) {
+                    // under after a step: a bracket; on the surface at the top (h = 1) or at a
+                    // cone's boundary (the cone is empty): the hit itself
+                    bracket = mode == 1;
+                    done = mode != 1;
+                    break;
+                }
+                if (mode == 1) {
+                    float cover = (h_a - drop_c) - ray_h;  // the part the first cone missed
+                    // covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
+                    if (cover > 0.0 && !(hc.y * (-d + cover) > cover * r * (1.0 - hc.y))) {
+                        if (cover * per_h <= float(RK_SOLVE_CELLS)) {
+                            solve = true;
+                            break;
+                        }
+                        // too long to solve: back to the cone's boundary (fetched next pass),
+                        // then a plain cone step from there
+                        float back = -drop_c * inv_a;
+                        ray_h = h_a + back * a;
+                        P = P_a + back * w;
+                        mode = 2;
+                        plain = true;
+                        continue;
+                    }
+                }
             }
-            continue;
+            // a point known above the surface, with nothing missed above it: the next step
+            if (-d < threshold) {
+                done = true;
+                break;
+            }
+            float gap = -d;
+            // 3. the conservative cone step (its drop in H; hc.y = g = c/(1 + c), never
+            // decoded), 4. the step taken: longer, at least budget texels along the ray; no
+            // overrelax where nothing rises anywhere (g = 1): the cone step lands on the highest
+            // plane, which the relief may touch
+            drop_c = hc.y * gap * a / (hc.y * a + b * (1.0 - hc.y));
+            float drop = max((plain || hc.y >= 1.0 ? 1.0 : overrelax) * drop_c, floor_h);
+            plain = false;
+            float step = -drop * inv_a;  // γ·d: the paper's update with this gain
+            t_a = t;
+            d_a = d;
+            top_a = t_max * (ray_h - drop_c);
+            P_a = P;
+            h_a = ray_h;
+            P += step * w;          // the paper's update, formula (4)
+            ray_h += step * a;      // formula (5)
+            if (ray_h <= 0.0) {
+                ray_h = 0.0;
+                P = ray.p0;
+            }
+            mode = 1;
         }
-        // too long to solve: back to the cone's boundary, a plain cone step from there
-        ray_h = h_a - drop_c;
-        P = P_a - gain_c * gap * w;
-        hc = rk_height_ratio(P);
-        d = hc.x - ray_h;
-        t = s * ray_h / a;
-        plain = true;
-        if (d >= 0.0) {  // touching the surface at the cone's boundary
+        if (!solve) {
+            break;
+        }
+        float root;
+        if (rk_solve_segment(ray, top_a, t, RK_SOLVE_CELLS + 2, root)) {
+            t = root;
             done = true;
         }
+        mode = 3;
     }
     if (bracket) {
         // 5. the secant gain inside [t_b, t_a]; the root lies below the cone's boundary
@@ -161,7 +181,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                 break;
             }
             float t_s = estimate;
-            d = rk_height_ratio(ray.p0 + t_s * ray.V.xy).x - t_s * a / s;
+            d = rk_height_cone(ray.p0 + t_s * ray.V.xy).x - t_s * a / s;
             if (abs(d) < threshold) {
                 estimate = t_s;
                 done = true;
