@@ -56,14 +56,20 @@ def test_grades_and_layer_parameters():
 
 
 def test_target_table_tiny():
-    rows = claims.target_table(["sine"], thetas=(75.0,), scales=(0.1,), size=32, resolution=16,
-                               progress=False)
-    (row,) = rows
-    assert 0.0 <= row["share_over_1"] <= 1.0 and row["fetches"] > 0
-    assert row["met"] == (row["share_over_1"] <= 0.01 and row["ratio"] <= 0.5)
-    if row["peer_fetches"] is not None:
-        assert row["peer_share_over_1"] <= 0.01
-        assert row["ratio"] == pytest.approx(row["fetches"] / row["peer_fetches"])
+    rows = claims.target_table(["sine"], thetas=(60.0, 75.0), scales=(0.1,), size=32,
+                               resolution=8, patches=2, progress=False)
+    for row in rows:
+        assert 0.0 <= row["share_over_1"] <= 1.0 and row["fetches_block_max"] > 0
+        assert row["fetches_block_max"] >= row["fetches_mean"]
+        assert row["bound"] == (0.5 if row["theta"] >= 75 else 1.0)
+        assert row["met"] == (row["share_over_1"] <= 0.01 and row["ratio"] <= row["bound"])
+        assert row["ratio"] == pytest.approx(row["fetches_block_max"] / row["versus_block_max"])
+        reached = [p for p in row["peers"].values() if p is not None]
+        assert row["peer_reached"] == bool(reached)
+        for peer in reached:
+            assert peer["share_over_1"] <= 0.01
+        if reached:  # the cheapest of them by block max is the one compared against
+            assert row["versus_block_max"] == min(p["block_max"] for p in reached)
 
 
 def test_bad_claim_inputs():

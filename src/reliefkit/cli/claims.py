@@ -30,12 +30,14 @@ def add_parser(sub) -> None:
     parser.add_argument("--material", action="append", default=[],
                         help="built-in name or material path (repeatable; default: all)")
     parser.add_argument("--theta", action="append", default=[],
-                        help="view angles (default 30,45,60,75,85; target: 60,75,85)")
+                        help="view angles (default 30,45,60,75,85)")
     parser.add_argument("--scale", action="append", default=[],
-                        help="relief depths (default 0.1; target: 0.05,0.1)")
+                        help="relief depths (default 0.1; target: 0.02,0.05,0.1)")
     parser.add_argument("--texture-size", type=int, metavar="N",
-                        help="material size in texels (default 128; target 256)")
-    parser.add_argument("--resolution", type=int, help="rays per side (default 64; target 128)")
+                        help="material size in texels (default 128; target 512)")
+    parser.add_argument("--resolution", type=int,
+                        help="rays per side (default 64; target: 4 patches of 64² rays one "
+                        "texel apart)")
     parser.add_argument("--size", type=int, default=64, metavar="N", dest="image_size",
                         help="rendered image side in pixels for claim 3 (default 64)")
     add_deprecated_alias(parser, "--image-size", "--size", "image_size", type=int)
@@ -73,8 +75,8 @@ def run(args: argparse.Namespace) -> int:
     if args.target:
         rows = claims.target_table(
             materials or None, thetas=_values(args.theta, claims.TARGET_THETAS),
-            scales=_values(args.scale, claims.TARGET_SCALES), size=args.texture_size or 256,
-            resolution=args.resolution or 128, progress=progress)
+            scales=_values(args.scale, claims.TARGET_SCALES), size=args.texture_size or 512,
+            resolution=args.resolution or 64, progress=progress)
         if args.json:
             print(json.dumps(rows, indent=2))
         else:
@@ -102,18 +104,19 @@ def _pct(value) -> str:
 
 
 def print_target(rows) -> None:
-    table = Table(title="iterative_robust vs DESIGN §4's target (≤ 1 % > 1 texel, ≤ 0.5× the "
-                  "cheapest peer reaching 1 %)")
-    for column in ("material", "θ", "s", "> 1 texel", "fetches", "cheapest peer at 1 %",
-                   "peer fetches", "ratio", "met", "iterative bottom", "iterative top"):
+    table = Table(title="iterative_robust vs DESIGN §4's target: ≤ 1 % > 1 texel; block-max "
+                  "fetches ≤ 1.0× (θ ≥ 75°: 0.5×) the cheapest peer reaching 1 %")
+    for column in ("material", "θ", "s", "> 1 texel", "fetches mean / block max",
+                   "cheapest peer at 1 %", "its block max", "ratio", "met", "iterative bottom",
+                   "iterative top"):
         table.add_column(column, overflow="fold")
     for r in rows:
-        peer = r["peer"] if r["peer_fetches"] is not None else f"none (vs {r['versus']})"
+        peer = r["versus"] if r["peer_reached"] else f"none (vs {r['versus']})"
         table.add_row(
             r["material"], f"{r['theta']:g}", f"{r['scale']:g}", _pct(r["share_over_1"]),
-            f"{r['fetches']:.2f}", peer,
-            "—" if r["peer_fetches"] is None else f"{r['peer_fetches']:.2f}",
-            f"{r['ratio']:.3f}", "yes" if r["met"] else "NO",
+            f"{r['fetches_mean']:.1f} / {r['fetches_block_max']:.1f}", peer,
+            f"{r['versus_block_max']:.1f}", f"{r['ratio']:.2f} (≤ {r['bound']:g})",
+            "yes" if r["met"] else "NO",
             f"{_pct(r['iterative_bottom_share'])} / {r['iterative_bottom_fetches']:.1f}",
             f"{_pct(r['iterative_top_share'])} / {r['iterative_top_fetches']:.1f}")
     console = Console()

@@ -35,14 +35,13 @@ import numpy as np
 from .. import _progress
 from .. import methods as registry
 from . import metrics
+from .cost import TARGET_SCALES, TARGET_THETAS
 from .inputs import load_field, start_points
 
 PEERS: tuple[str, ...] = ("pom", "relief", "secant", "cone")
 #: the fixed layer (or iteration) counts DESIGN §4 compares at
 LAYERS: tuple[int, ...] = (1, 2, 4, 8, 16, 32, 64, 128)
 CLAIM_THETAS: tuple[float, ...] = (30.0, 45.0, 60.0, 75.0, 85.0)
-TARGET_THETAS: tuple[float, ...] = (60.0, 75.0, 85.0)
-TARGET_SCALES: tuple[float, ...] = (0.05, 0.1)
 ERROR_LEVELS: tuple[float, ...] = (0.05, 0.01)
 
 VERDICT_RULES: dict[int, str] = {
@@ -360,55 +359,54 @@ def evaluate_claims(materials: Sequence[str] | None = None, *,
 
 def target_table(materials: Sequence[str] | None = None, *,
                  thetas: Sequence[float] = TARGET_THETAS,
-                 scales: Sequence[float] = TARGET_SCALES, size: int = 256,
-                 resolution: int = 128, phi: float = 30.0, method: str = "iterative_robust",
+                 scales: Sequence[float] = TARGET_SCALES, size: int = 512,
+                 resolution: int = 64, patches: int = 4, phi: float = 30.0,
+                 method: str = "iterative_robust",
                  progress: bool | None = None) -> list[dict[str, Any]]:
     """Per material × angle × scale: ``method`` (default ``iterative_robust``) at its defaults
-    against the cheapest peer setting reaching 1 % (DESIGN §4's one target).
+    against the cheapest peer setting reaching 1 % (DESIGN §4's one target, cost per warp).
 
-    Each row holds the method's share of pixels > 1 texel off and mean fetches, the cheapest
-    peer setting (``pom``, ``relief``, ``secant``, ``cone`` at fixed layers 1…128) with at most
-    1 % > 1 texel, the ratio of mean fetches (against the cheapest peer at 128 layers where no
-    peer setting reaches 1 %), whether the target is met (≤ 1 % and ratio ≤ 0.5), and the paper's
-    ``iterative`` with both reference planes beside it.
+    On ``patches`` patches of ``resolution``² rays one texel apart
+    (:class:`reliefkit.evaluate.cost.WarpBench`), each row holds the method's share of rays
+    more than 1 texel off ``exact`` with its mean and block-max fetches, each peer's cheapest
+    fixed count in 1…256 reaching ≤ 1 % (by bisection), the ratio of block maxima against the
+    cheapest of them (against the peers at 256 where none reaches 1 %), the bound (1.0, or 0.5
+    at θ ≥ 75°), whether the target is met, and the paper's ``iterative`` with both reference
+    planes beside it.
     """
     from .. import materials as builtin
+    from . import cost
 
     registry.get(method)
     names = list(materials) if materials else list(builtin.names())
-    peers, missing = available(PEERS)
+    peers, missing = available(cost.PEER_COUNTS)
     if not peers:
-        raise ValueError(f"none of the peers {', '.join(PEERS)} is registered")
-    bench = Bench(size=size, resolution=resolution, phi=phi)
+        raise ValueError(f"none of the peers {', '.join(cost.PEER_COUNTS)} is registered")
     rows = []
     with _progress.progress("target", len(names) * len(thetas) * len(scales),
                             enabled=progress) as advance:
         for material in names:
+            bench = cost.WarpBench(load_field(material, size), patches=patches,
+                                   side=resolution, phi=phi)
             for scale in scales:
                 for theta in thetas:
-                    own = bench.measure(material, theta, scale, method)
-                    best, peer_rows = bench.cheapest(material, theta, scale, peers, 0.01)
-                    if best is None:
-                        at_max = [r for r in peer_rows
-                                  if max(r["params"].values()) == max(LAYERS)]
-                        versus = min(at_max, key=lambda r: r["fetches_mean"])
-                    else:
-                        versus = best
-                    ratio = own["fetches_mean"] / versus["fetches_mean"]
-                    bottom = bench.measure(material, theta, scale, "iterative", "bottom")
-                    top = bench.measure(material, theta, scale, "iterative", "top")
-                    rows.append({
-                        "material": material, "theta": theta, "scale": scale,
-                        "share_over_1": own["share_over_1"], "fetches": own["fetches_mean"],
-                        "peer": _label(best), "peer_fetches": best["fetches_mean"] if best
-                        else None, "peer_share_over_1": best["share_over_1"] if best else None,
-                        "versus": _label(versus), "ratio": ratio,
-                        "met": bool(own["share_over_1"] <= 0.01 and ratio <= 0.5),
-                        "iterative_bottom_share": bottom["share_over_1"],
-                        "iterative_bottom_fetches": bottom["fetches_mean"],
-                        "iterative_top_share": top["share_over_1"],
-                        "iterative_top_fetches": top["fetches_mean"],
-                        "peers_missing": ", ".join(missing),
-                    })
+                    row = cost.target_row(bench, material, theta, scale, method=method,
+                                          peers=peers)
+                    bottom = bench.measure("iterative", theta, scale)
+                    top = registry.trace("iterative", bench.field, bench.uv,
+                                         registry.view_vector(theta, phi), scale=scale,
+                                         reference="top")
+                    # the top plane's rays are other rays: against their own exact hits
+                    truth = registry.trace("exact", bench.field, bench.uv,
+                                           registry.view_vector(theta, phi), scale=scale,
+                                           reference="top")
+                    top_share = float(np.mean(bench.field.distance_texels(top.uv, truth.uv)
+                                              > 1.0))
+                    rows.append({**row.as_dict(),
+                                 "iterative_bottom_share": bottom.share_over,
+                                 "iterative_bottom_fetches": bottom.fetches_mean,
+                                 "iterative_top_share": top_share,
+                                 "iterative_top_fetches": float(top.fetches.mean()),
+                                 "peers_missing": ", ".join(missing)})
                     advance()
     return rows
