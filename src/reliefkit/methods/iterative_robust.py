@@ -26,7 +26,7 @@ stops.
    not covered, ``r = s·tan θ``: no relief higher than the ray can lie within it), as over-relaxed
    sphere tracing verifies its steps (Keinert et al. 2014). Where the check fails, the part not
    covered is solved exactly cell by cell (the bilinear patch along the ray is a quadratic; one
-   patch read each) when it spans at most :data:`SOLVE_CELLS` cells, else the ray goes back to the
+   patch read each) when it spans at most :data:`SOLVE_CELLS` cells (or ``⌈budget⌉ + 1``), else the ray goes back to the
    cone's boundary (one fetch) and takes a plain cone step.
 5. **Refine inside the bracket** once a step lands under the surface: the last point above (its
    cone's boundary, in fact: the cone is empty) and the point below bracket the visible root; the
@@ -76,7 +76,8 @@ from ..materials.sampling import bilinear_rg
 from ._walk import solve_segment
 from .registry import Method, Param, register
 
-#: the longest uncovered part of a step that is solved exactly, in cells along the ray
+#: the longest uncovered part of a step that is solved exactly, in cells along the ray (at
+#: least; a budget of more texels solves up to its next whole number plus one)
 SOLVE_CELLS = 2
 
 
@@ -118,6 +119,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
             converged[k] = True
             continue
         floor_h = budget / per_h  # the shortest step, budget texels along the ray
+        # the longest uncovered part solved exactly, in cells: a forced step's whole length
+        solvable = max(SOLVE_CELLS, math.ceil(budget) + 1)
         # 2. the top of the relief volume; every pass of the loop makes one fetch
         ray_h = 1.0
         pu = p0u[k] + t_max * vu[k]
@@ -149,10 +152,10 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                 cover = (h_a - drop_c) - ray_h  # the part of the step the first cone missed
                 # covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
                 if cover > 0.0 and not c * (-d + cover) > cover * r * (1.0 - c):
-                    if cover * per_h <= SOLVE_CELLS:
+                    if cover * per_h <= solvable:
                         found, t_root, read = solve_segment(heights, wrap, p0u[k], p0v[k], vu[k],
                                                             vv[k], a, s, top_a, t,
-                                                            SOLVE_CELLS + 2)
+                                                            solvable + 2)
                         n_fetch += read
                         if found:
                             t = t_root
@@ -177,7 +180,11 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
             # budget texels along the ray; no overrelax where nothing rises anywhere (g = 1):
             # the cone step lands on the highest plane, which the relief may touch
             drop_c = c * gap * a / (c * a + b * (1.0 - c))
-            drop = max((1.0 if plain or c >= 1.0 else overrelax) * drop_c, floor_h)
+            if plain:
+                # after going back: a plain cone step, forced no further than can be solved
+                drop = max(drop_c, min(floor_h, solvable / per_h))
+            else:
+                drop = max((1.0 if c >= 1.0 else overrelax) * drop_c, floor_h)
             plain = False
             step = -drop * inv_a  # γ·d: the paper's update with this gain
             t_a = t

@@ -8,7 +8,7 @@
 //     boundary (Kaneko's 1/V.z where the cone is wide);
 //  4. the step taken is `overrelax` cone steps, and at least `budget` texels along the ray; the
 //     part past the cone's boundary is covered by the landing point's cone when
-//     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to RK_SOLVE_CELLS cells) or the
+//     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to max(RK_SOLVE_CELLS, ceil(budget) + 1) cells) or the
 //     ray goes back to the boundary and takes a plain cone step;
 //  5. once under the surface, the secant gain in the bracket (regula falsi, Illinois rule) until
 //     the bracket spans 2·budget texels or the last correction was under budget/2 texels.
@@ -75,6 +75,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         return rk_hit(s * h / a, rk_fetches - before, true);
     }
     float floor_h = budget / per_h;  // the shortest step, budget texels along the ray
+    // the longest uncovered part solved exactly, in cells: a forced step's whole length
+    int solvable = max(RK_SOLVE_CELLS, int(ceil(budget)) + 1);
     // 2. the top of the relief volume; every pass of the descent makes one fetch
     float ray_h = 1.0;
     vec2 P = ray.p0 + t_max * ray.V.xy;
@@ -113,7 +115,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                     float cover = (h_a - drop_c) - ray_h;  // the part the first cone missed
                     // covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
                     if (cover > 0.0 && !(hc.y * (-d + cover) > cover * r * (1.0 - hc.y))) {
-                        if (cover * per_h <= float(RK_SOLVE_CELLS)) {
+                        if (cover * per_h <= float(solvable)) {
                             solve = true;
                             break;
                         }
@@ -139,7 +141,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             // overrelax where nothing rises anywhere (g = 1): the cone step lands on the highest
             // plane, which the relief may touch
             drop_c = hc.y * gap * a / (hc.y * a + b * (1.0 - hc.y));
-            float drop = max((plain || hc.y >= 1.0 ? 1.0 : overrelax) * drop_c, floor_h);
+            // after going back: a plain cone step, forced no further than can be solved
+            float drop = plain ? max(drop_c, min(floor_h, float(solvable) / per_h))
+                               : max((hc.y >= 1.0 ? 1.0 : overrelax) * drop_c, floor_h);
             plain = false;
             float step = -drop * inv_a;  // γ·d: the paper's update with this gain
             t_a = t;
@@ -159,7 +163,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             break;
         }
         float root;
-        if (rk_solve_segment(ray, top_a, t, RK_SOLVE_CELLS + 2, root)) {
+        if (rk_solve_segment(ray, top_a, t, solvable + 2, root)) {
             t = root;
             done = true;
         }

@@ -1,0 +1,39 @@
+"""DESIGN §4's accuracy claim for ``iterative_robust``, pinned on a photographed material.
+
+At 85° on the gravel photograph (relief at the texel scale, the hardest built-in), on rays one
+texel apart, at most 1 % of rays may land more than 1 texel from the exact hit; the engines'
+default (``pom``, 8–32 layers) does not come close, so the check can fail.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import reliefkit as rk
+from reliefkit.evaluate.cost import WarpBench
+
+
+@pytest.fixture(scope="module")
+def bench():
+    field = rk.materials.builtin("gravel_photo", size=256).height
+    return WarpBench(field, patches=2, side=32)
+
+
+@pytest.mark.parametrize("scale", [0.05, 0.1])
+def test_accuracy_at_grazing_on_a_photograph(bench, scale):
+    own = bench.measure("iterative_robust", 85.0, scale)
+    assert own.share_over <= 0.01, f"{100 * own.share_over:.2f} % of rays > 1 texel"
+    pom = bench.measure("pom", 85.0, scale)
+    assert pom.share_over > 0.2  # measured: about half the rays
+    # every lane of a block waits for its slowest: the block maximum is at least the mean
+    assert own.fetches_max >= own.fetches_block_max >= own.fetches_mean
+
+
+def test_the_budget_trades_accuracy_for_cost():
+    # on a smooth map, where a longer shortest step passes little (measured at 60°, s = 0.05:
+    # 9.1 block-max fetches and no ray over 1 texel at budget 0.5; 6.3 and 0.4 % at budget 4)
+    bench = WarpBench(rk.materials.builtin("fbm", size=256).height, patches=2, side=32)
+    tight = bench.measure("iterative_robust", 60.0, 0.05, budget=0.5)
+    loose = bench.measure("iterative_robust", 60.0, 0.05, budget=4.0)
+    assert loose.fetches_block_max < 0.8 * tight.fetches_block_max
+    assert loose.share_over > tight.share_over
