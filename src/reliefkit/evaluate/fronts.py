@@ -30,7 +30,8 @@ FRONT_PARAMS: dict[str, str] = {**PEER_COUNTS, "iterative_robust": "budget"}
 
 @dataclass(frozen=True)
 class Front:
-    """One method's settings in one case, from the cheapest to the dearest."""
+    """One method's settings in one case, in the order of the parameter (counts ascending,
+    budgets descending)."""
 
     method: str
     param: str
@@ -45,14 +46,16 @@ class Front:
 
 def front(bench: WarpBench, method: str, theta: float, scale: float, *,
           values: Sequence[float] | None = None) -> Front:
-    """``method``'s front at ``theta`` and ``scale``: its counts, or its budgets."""
+    """``method``'s front at ``theta`` and ``scale``: its counts (ascending), or its budgets
+    (descending: from the loosest, the cheapest in intent, to the tightest)."""
     if method not in FRONT_PARAMS:
         raise ValueError(f"no front is defined for {method!r} (known: {', '.join(FRONT_PARAMS)})")
     param = FRONT_PARAMS[method]
     if values is None:
         values = BUDGETS if param == "budget" else COUNTS
-    points = [bench.measure(method, theta, scale, **{param: v}) for v in values]
-    return Front(method, param, tuple(sorted(points, key=lambda c: c.fetches_block_max)))
+    ordered = sorted(values, reverse=param == "budget")
+    points = [bench.measure(method, theta, scale, **{param: v}) for v in ordered]
+    return Front(method, param, tuple(points))
 
 
 def fronts(bench: WarpBench, theta: float, scale: float,
