@@ -83,9 +83,10 @@ def test_tiny_sweep_end_to_end(tmp_path):
                     "Convergence", "Rendered images against the exact reference", "Settings",
                     "Software"):
         assert heading in text
+    assert 'alt="fronts per warp, ' in text  # error against 8×4 block-max fetches
     title, count = check_page_in_chromium(page)
     assert title == "reliefkit evaluation report"
-    assert count >= 5 + 4 * 3  # plots, maps, histograms; image, reference, difference per cell
+    assert count >= 6 + 4 * 3  # plots, maps, histograms; image, reference, difference per cell
     assert _cli("report", str(db), "-o", str(report)).returncode == 2  # exists: needs --force
     assert _cli("report", str(db), "-o", str(report), "--force").returncode == 0
 

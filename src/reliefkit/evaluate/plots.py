@@ -79,7 +79,8 @@ def _groups(rows: Sequence[Mapping[str, Any]], keys: Sequence[str]):
 
 def pareto_plot(rows: Sequence[Mapping[str, Any]], *, error: str = "share_over_1",
                 cost: str = "fetches_mean", title: str = "") -> bytes:
-    """Error vs mean fetches, one panel per view angle, one Pareto front per method.
+    """Error vs ``cost`` (mean fetches, or ``fetches_block_max``), one panel per view angle, one
+    Pareto front per method.
 
     Every setting of a method (its parameter grid) is a point; the line joins the method's
     non-dominated settings — the best error it reaches for each budget of fetches.
@@ -105,7 +106,8 @@ def pareto_plot(rows: Sequence[Mapping[str, Any]], *, error: str = "share_over_1
                     alpha=0.6)
         ax.set_xscale("log")
         ax.set_title(f"θ = {theta:g}°")
-        ax.set_xlabel(f"{cost.replace('_', ' ')} per pixel")
+        ax.set_xlabel("8×4 block-max fetches" if cost == "fetches_block_max"
+                      else f"{cost.replace('_', ' ')} per pixel")
         ax.set_ylabel(f"{error.replace('_', ' ')} (%)")
         ax.grid(True, alpha=0.3)
     for ax in axes[count:]:

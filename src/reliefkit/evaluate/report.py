@@ -3,7 +3,7 @@
 Every image (plots, heat maps, rendered comparisons) is embedded as a ``data:`` URI, the style
 sheet is inline, and nothing is fetched from the network, so the page can be mailed or archived
 as one file. It holds the settings of every run, the software versions, the tables of results,
-the Pareto fronts, error against view angle, failure heat maps, convergence histograms and, when
+the Pareto fronts (against mean and 8×4 block-max fetches), error against view angle, failure heat maps, convergence histograms and, when
 the sweep rendered images, the method / exact / difference images side by side.
 
 References
@@ -144,6 +144,11 @@ def build_report(store: ResultStore, *, title: str = "reliefkit evaluation repor
         parts.append(_img(plots.pareto_plot(group, title=label), f"Pareto fronts, {label}",
                           "share of pixels more than 1 texel off vs mean fetches; the lines "
                           "join each method's non-dominated settings"))
+        parts.append(_img(plots.pareto_plot(group, cost="fetches_block_max", title=label),
+                          f"fronts per warp, {label}",
+                          "share of pixels more than 1 texel off vs the mean over 8×4 blocks "
+                          "of each block's maximum fetches (what a SIMD group pays; rays one "
+                          "texel apart when the sweep's resolution equals the texture size)"))
         parts.append(_img(plots.error_vs_angle_plot(group, title=label),
                           f"error vs view angle, {label}",
                           "share of pixels more than 1 texel off, per method setting"))
