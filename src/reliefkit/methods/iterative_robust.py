@@ -20,14 +20,16 @@ stops.
    point, which lands on flat ground at once, where the paper's gain of 1 only shrinks the error
    by ``1 − V_h`` per step).
 4. **Longer steps, verified.** A cone step shrinks as the ray nears the surface, so the step taken
-   is ``overrelax`` times the cone step and never shorter than ``budget`` texels along the ray.
-   Past the cone's boundary the step is not covered; the cone read at the landing point covers
-   it backwards when ``c_n·(g_n + u) > u·r`` (``g_n`` the landing point's gap, ``u`` the part
-   not covered, ``r = s·tan θ``: no relief higher than the ray can lie within it), as over-relaxed
-   sphere tracing verifies its steps (Keinert et al. 2014). Where the check fails, the part not
-   covered is solved exactly cell by cell (the bilinear patch along the ray is a quadratic; one
-   patch read each) when it spans at most :data:`SOLVE_CELLS` cells (or ``⌈budget⌉ + 1``), else the ray goes back to the
-   cone's boundary (one fetch) and takes a plain cone step.
+   is ``overrelax`` cone steps (but at most ``2·budget`` texels past the cone's boundary, and
+   none where nothing rises anywhere: there the cone step lands on the highest plane, which the
+   relief may touch) and never shorter than ``budget`` texels along the ray. Past the cone's
+   boundary the step is not covered; the cone read at the landing point covers it backwards
+   when ``c_n·(g_n + u) > u·r`` (``g_n`` the landing point's gap, ``u`` the part not covered,
+   ``r = s·tan θ``: no relief higher than the ray can lie within it), as over-relaxed sphere
+   tracing verifies its steps (Keinert et al. 2014). Where the check fails, the part not covered
+   is solved exactly cell by cell (the bilinear patch along the ray is a quadratic; one patch
+   read each) when it spans at most ``max(SOLVE_CELLS, ⌈2·budget⌉)`` cells, else the ray goes
+   back to the cone's boundary (one fetch) and takes a plain cone step from there.
 5. **Refine inside the bracket** once a step lands under the surface: the last point above (its
    cone's boundary, in fact: the cone is empty) and the point below bracket the visible root; the
    same update with the secant gain ``γ = (t_a − t_b)/(s·(d_b − d_a))`` (regula falsi with the
@@ -77,7 +79,7 @@ from ._walk import solve_segment
 from .registry import Method, Param, register
 
 #: the longest uncovered part of a step that is solved exactly, in cells along the ray (at
-#: least; a budget of more texels solves up to its next whole number plus one)
+#: least; with a larger budget, ⌈2·budget⌉: as far as a step may go past its cone)
 SOLVE_CELLS = 2
 
 
@@ -119,8 +121,9 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
             converged[k] = True
             continue
         floor_h = budget / per_h  # the shortest step, budget texels along the ray
+        reach_h = 2.0 * budget / per_h  # the most a step goes past its cone: 2·budget texels
         # the longest uncovered part solved exactly, in cells: a forced step's whole length
-        solvable = max(SOLVE_CELLS, math.ceil(budget) + 1)
+        solvable = max(SOLVE_CELLS, math.ceil(2.0 * budget))
         # 2. the top of the relief volume; every pass of the loop makes one fetch
         ray_h = 1.0
         pu = p0u[k] + t_max * vu[k]
@@ -184,7 +187,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                 # after going back: a plain cone step, forced no further than can be solved
                 drop = max(drop_c, min(floor_h, solvable / per_h))
             else:
-                drop = max((1.0 if c >= 1.0 else overrelax) * drop_c, floor_h)
+                drop = max(min((1.0 if c >= 1.0 else overrelax) * drop_c, drop_c + reach_h),
+                           floor_h)
             plain = False
             step = -drop * inv_a  # γ·d: the paper's update with this gain
             t_a = t

@@ -8,7 +8,7 @@
 //     boundary (Kaneko's 1/V.z where the cone is wide);
 //  4. the step taken is `overrelax` cone steps, and at least `budget` texels along the ray; the
 //     part past the cone's boundary is covered by the landing point's cone when
-//     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to max(RK_SOLVE_CELLS, ceil(budget) + 1) cells) or the
+//     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to max(RK_SOLVE_CELLS, ceil(2·budget)) cells) or the
 //     ray goes back to the boundary and takes a plain cone step;
 //  5. once under the surface, the secant gain in the bracket (regula falsi, Illinois rule) until
 //     the bracket spans 2·budget texels or the last correction was under budget/2 texels.
@@ -76,7 +76,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     }
     float floor_h = budget / per_h;  // the shortest step, budget texels along the ray
     // the longest uncovered part solved exactly, in cells: a forced step's whole length
-    int solvable = max(RK_SOLVE_CELLS, int(ceil(budget)) + 1);
+    int solvable = max(RK_SOLVE_CELLS, int(ceil(2.0 * budget)));
+    float reach_h = 2.0 * budget / per_h;  // the most a step goes past its cone: 2·budget texels
     // 2. the top of the relief volume; every pass of the descent makes one fetch
     float ray_h = 1.0;
     vec2 P = ray.p0 + t_max * ray.V.xy;
@@ -143,7 +144,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             drop_c = hc.y * gap * a / (hc.y * a + b * (1.0 - hc.y));
             // after going back: a plain cone step, forced no further than can be solved
             float drop = plain ? max(drop_c, min(floor_h, float(solvable) / per_h))
-                               : max((hc.y >= 1.0 ? 1.0 : overrelax) * drop_c, floor_h);
+                               : max(min((hc.y >= 1.0 ? 1.0 : overrelax) * drop_c,
+                                         drop_c + reach_h), floor_h);
             plain = false;
             float step = -drop * inv_a;  // γ·d: the paper's update with this gain
             t_a = t;
