@@ -13,6 +13,11 @@ end points) re-reads nothing.
 With ``early_exit=False`` every layer is sampled, as GPU shaders with a fixed-count loop do: the
 gaps of all layers are kept, then the first one under the surface is picked, so the bracket is the
 same and every sample feeds the result (none can be optimised away, which keeps the cost honest).
+
+With the ``silhouettes`` option (:mod:`reliefkit.methods._silhouette`) the search runs on the bent
+ray instead (:func:`bent_linear_search`): the same n + 1 layers spread over ``[t_lo, t_max]``, the
+gap taken against the bent ray height, and no bracket (a miss) when the ray leaves the volume
+through its top with every sample above the surface.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import numpy as np
 
 from .._numba import device
 from ..materials.sampling import bilinear
+from ._silhouette import SILHOUETTES, bent_gap, ray_height, volume_exit
 from .registry import Param
 
 #: the most layers a search may be asked for
@@ -40,6 +46,7 @@ def layer_params(n_min: int, n_max: int, layers: int) -> tuple[Param, ...]:
               "n = round(mix(n_max, n_min, V_h))", minimum=0, maximum=MAX_LAYERS),
         Param("early_exit", True, "stop at the first sample under the surface; false samples "
               "every layer (the same result, n + 1 fetches)"),
+        SILHOUETTES,
     )
 
 
@@ -70,12 +77,13 @@ def check_layers(n_min: int, n_max: int) -> None:
 
 
 def run_search(search_kernel, field, rays, *, n_min: int, n_max: int, layers: int,
-               early_exit: bool, extra: tuple = (), reports_convergence: bool = False):
+               early_exit: bool, silhouettes: bool = False, extra: tuple = ()):
     """Run a linear-search method's kernel on flat rays; returns the registry's kernel tuple.
 
     Every such kernel takes ``(heights, wrap, pu, pv, vu, vv, vh, t_max, s, n_min, n_max,
-    layers, early_exit, scratch, *extra, t, fetches, iterations[, converged])``; a method whose
-    kernel does not report convergence is converged everywhere (DESIGN §3).
+    layers, early_exit, scratch, bend, silhouettes, *extra, t, fetches, iterations, converged,
+    hit)``; a method that has no stopping test of its own is converged wherever it hit
+    (DESIGN §3). Without ``silhouettes`` every ray hits and the fifth array is left out.
     """
     check_layers(n_min, n_max)
     scratch = scratch_size(n_min, n_max, layers, early_exit)
@@ -84,11 +92,13 @@ def run_search(search_kernel, field, rays, *, n_min: int, n_max: int, layers: in
     t = np.empty(n)
     fetches = np.empty(n, dtype=np.int32)
     iterations = np.empty(n, dtype=np.int32)
-    converged = np.ones(n, dtype=np.bool_)
-    outputs = (t, fetches, iterations, converged) if reports_convergence else (
-        t, fetches, iterations)
+    converged = np.empty(n, dtype=np.bool_)
+    hit = np.empty(n, dtype=np.bool_)
     search_kernel(field.heights, field.wrap, pu, pv, vu, vv, vh, t_max, rays.scale, n_min, n_max,
-                  layers, early_exit, scratch, *extra, *outputs)
+                  layers, early_exit, scratch, rays.bend_column(), silhouettes, *extra, t,
+                  fetches, iterations, converged, hit)
+    if silhouettes:
+        return t, fetches, iterations, converged, hit
     return t, fetches, iterations, converged
 
 
@@ -145,4 +155,57 @@ def linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, n, early_exit, ga
         if found > 0:
             t_above = t_max if found == 1 else (n - found + 1) * dt
             f_above = gaps[found - 1]
+    return found, t_above, f_above, t_below, f_below, fetches
+
+
+@device
+def bent_linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_exit, gaps):
+    """:func:`linear_search` on the bent ray of :mod:`reliefkit.methods._silhouette`.
+
+    The n + 1 layers are ``t_k = t_lo + (n − k)·(t_max − t_lo)/n`` (k = 0 is ``t_max``); where the
+    ray reaches the bottom its last sample is under the surface by definition (height 0), so
+    there is always a bracket, as on the plane. Where it leaves through the top and no sample is
+    under the surface, ``k = −1`` (a miss) with ``t_below = t_lo``. With ``q = 0`` the samples,
+    gaps and result are those of :func:`linear_search` to the bit.
+    """
+    t_lo, reaches_bottom = volume_exit(vh, s, t_max, q)
+    dt = (t_max - t_lo) / n
+    found = -1
+    t_below = t_lo
+    f_below = 0.0
+    t_above = t_max
+    f_above = -1.0
+    fetches = 0
+    if early_exit:
+        for k in range(n + 1):
+            t = t_max if k == 0 else t_lo + (n - k) * dt
+            h = bilinear(heights, wrap, pu + t * vu, pv + t * vv)
+            fetches += 1
+            if k == n and reaches_bottom:
+                f = s * h  # the bottom of the volume: under the surface by definition
+            else:
+                f = bent_gap(h, t, vh, t_max, q, s)
+            if f >= 0.0:
+                found = k
+                t_below = t
+                f_below = f
+                break
+            t_above = t
+            f_above = f
+    else:
+        for k in range(n + 1):
+            t = t_max if k == 0 else t_lo + (n - k) * dt
+            z = 0.0 if (k == n and reaches_bottom) else ray_height(t, vh, t_max, q)
+            gaps[k] = s * bilinear(heights, wrap, pu + t * vu, pv + t * vv) - z
+        fetches = n + 1
+        for k in range(n + 1):
+            if gaps[k] >= 0.0:
+                found = k
+                break
+        if found >= 0:
+            t_below = t_max if found == 0 else t_lo + (n - found) * dt
+            f_below = gaps[found]
+            if found > 0:
+                t_above = t_max if found == 1 else t_lo + (n - found + 1) * dt
+                f_above = gaps[found - 1]
     return found, t_above, f_above, t_below, f_below, fetches

@@ -12,11 +12,12 @@ The paper's §analysis, method 4 (``docs/paper.md``).
 from __future__ import annotations
 
 from ._local import ANGLE_OFFSET, single_step
+from ._silhouette import SILHOUETTES
 from .registry import Method, register
 
 
-def _kernel(field, rays, prepared):
-    return single_step(field, rays, ANGLE_OFFSET)
+def _kernel(field, rays, prepared, *, silhouettes):
+    return single_step(field, rays, ANGLE_OFFSET, silhouettes)
 
 
 register(Method(
@@ -24,7 +25,7 @@ register(Method(
     kind="seed",
     summary="paper ref. [7]: one step from the anchor, d = g·sqrt(1 + θ²), θ = arccos V_h",
     reference="paper §analysis",
-    params=(),
+    params=(SILHOUETTES,),
     kernel=_kernel,
     local=True,
 ))

@@ -34,7 +34,9 @@ class Hits:
     converged : (...) bool
         The method's own stopping test was met (always true for single-step and search methods).
     valid : (...) bool
-        False where the scene cuts the hit off a bordered surface (always true on a tiling plane).
+        False where the scene cuts the hit off a bordered surface, or where the ray left the
+        relief volume without meeting the surface (the ``silhouettes`` option); always true on a
+        tiling plane.
     method : str
         The registered name of the method.
     precompute : Precompute or None

@@ -12,11 +12,12 @@ surfaces. Infiscape Corporation.
 from __future__ import annotations
 
 from ._local import OFFSET_LIMITING, single_step
+from ._silhouette import SILHOUETTES
 from .registry import Method, register
 
 
-def _kernel(field, rays, prepared):
-    return single_step(field, rays, OFFSET_LIMITING)
+def _kernel(field, rays, prepared, *, silhouettes):
+    return single_step(field, rays, OFFSET_LIMITING, silhouettes)
 
 
 register(Method(
@@ -24,7 +25,7 @@ register(Method(
     kind="seed",
     summary="Welsh's offset limiting, formula (2), from the anchor",
     reference="Welsh 2004",
-    params=(),
+    params=(SILHOUETTES,),
     kernel=_kernel,
     local=True,
 ))

@@ -11,11 +11,12 @@ Kaneko, T. et al. (2001). Detailed shape representation with parallax mapping. I
 from __future__ import annotations
 
 from ._local import PARALLAX, single_step
+from ._silhouette import SILHOUETTES
 from .registry import Method, register
 
 
-def _kernel(field, rays, prepared):
-    return single_step(field, rays, PARALLAX)
+def _kernel(field, rays, prepared, *, silhouettes):
+    return single_step(field, rays, PARALLAX, silhouettes)
 
 
 register(Method(
@@ -23,7 +24,7 @@ register(Method(
     kind="seed",
     summary="Kaneko's parallax mapping, formula (1), from the anchor",
     reference="Kaneko et al. 2001",
-    params=(),
+    params=(SILHOUETTES,),
     kernel=_kernel,
     local=True,
 ))

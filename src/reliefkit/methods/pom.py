@@ -5,6 +5,8 @@ sample above it and the first below, the gap ``f(t) = s·h(P(t)) − t·V_h`` is
 linearly between the two and its zero is returned:
 ``t = t_b + (t_a − t_b)·f_b/(f_b − f_a)``. Both gaps are kept from the search, so the
 interpolation costs no fetch (DESIGN §2); the count is that of the search, 8–32 layers by default.
+With ``silhouettes`` the search follows the bent ray of a curved surface and may miss
+(``reliefkit.methods._silhouette``); the interpolation is the same on the bent gaps.
 
 References
 ----------
@@ -18,6 +20,7 @@ import numpy as np
 from .._numba import kernel, prange
 from ._march import (
     CHUNK,
+    bent_linear_search,
     layer_count,
     layer_params,
     linear_search,
@@ -28,26 +31,36 @@ from .registry import Method, register
 
 @kernel
 def _pom(heights, wrap, pu, pv, vu, vv, vh, t_max, s, n_min, n_max, layers, early_exit,
-         scratch, t_out, fetches, iterations):
+         scratch, bend, silhouettes, t_out, fetches, iterations, converged, hit):
     for c in prange((pu.shape[0] + CHUNK - 1) // CHUNK):
         gaps = np.empty(scratch)
         for i in range(c * CHUNK, min(pu.shape[0], (c + 1) * CHUNK)):
             n = layer_count(vh[i], n_min, n_max, layers)
-            k, t_a, f_a, t_b, f_b, count = linear_search(heights, wrap, pu[i], pv[i], vu[i], vv[i],
-                                                         vh[i], s, t_max[i], n, early_exit, gaps)
-            if k == 0:
-                t = t_b  # the top sample is on the surface (h = 1): the root is exact
+            if silhouettes:
+                k, t_a, f_a, t_b, f_b, count = bent_linear_search(
+                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], bend[i], n,
+                    early_exit, gaps)
+            else:
+                k, t_a, f_a, t_b, f_b, count = linear_search(
+                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], n, early_exit,
+                    gaps)
+            if k <= 0:
+                # k == 0: the top sample is on the surface (h = 1), the root is exact;
+                # k < 0: a miss, t is where the ray left the volume
+                t = t_b
             else:
                 # f_a < 0 ≤ f_b, so the weight lies in [0, 1) and t stays inside the bracket
                 t = t_b + (t_a - t_b) * (f_b / (f_b - f_a))
             t_out[i] = t
             fetches[i] = count
             iterations[i] = count
+            converged[i] = k >= 0
+            hit[i] = k >= 0
 
 
-def _kernel(field, rays, prepared, *, n_min, n_max, layers, early_exit):
+def _kernel(field, rays, prepared, *, n_min, n_max, layers, early_exit, silhouettes):
     return run_search(_pom, field, rays, n_min=n_min, n_max=n_max, layers=layers,
-                      early_exit=early_exit)
+                      early_exit=early_exit, silhouettes=silhouettes)
 
 
 register(Method(

@@ -4,6 +4,10 @@ The eye ray meets the bottom plane z = 0 at ``P0``; ``P(t) = P0 + t·V_uv`` at h
 ``t ∈ [0, t_max]`` with ``t_max = s / V_h``. The mesh polygon sits at the anchor
 ``t_ref = k·t_max`` (k = 0, 1, 1/2 for the ``bottom``, ``top`` and ``middle`` reference planes),
 where the ray meets it at the mesh texture coordinate ``uv_mesh = P0 + t_ref·V_uv``.
+
+On a curved surface a ray may also carry a *bend* ``q``: with a method's ``silhouettes`` option
+its height above the reference surface is ``t·V_h + q·(t_max − t)²`` (see
+``reliefkit.methods._silhouette``); without it the bend is ignored.
 """
 
 from __future__ import annotations
@@ -63,6 +67,7 @@ class Rays:
     scale: float
     reference: str
     shape: tuple[int, ...]
+    bend: np.ndarray | None = None  # (N,) texture units⁻¹; None: a flat reference surface
 
     @property
     def ref_factor(self) -> float:
@@ -91,8 +96,15 @@ class Rays:
             np.ascontiguousarray(self.view[:, 2]),
         )
 
+    def bend_column(self) -> np.ndarray:
+        """The per-ray bend as a contiguous float64 column (zeros on a flat surface)."""
+        if self.bend is None:
+            return np.zeros(self.view.shape[0])
+        return np.ascontiguousarray(self.bend)
 
-def make_rays(uv: npt.ArrayLike, view: npt.ArrayLike, scale: float, reference: str) -> Rays:
+
+def make_rays(uv: npt.ArrayLike, view: npt.ArrayLike, scale: float, reference: str,
+              bend: npt.ArrayLike | None = None) -> Rays:
     """Validate and flatten the inputs of :func:`reliefkit.trace`."""
     points = as_points(uv)
     shape = points.shape[:-1]
@@ -102,10 +114,22 @@ def make_rays(uv: npt.ArrayLike, view: npt.ArrayLike, scale: float, reference: s
         raise ValueError(f"scale must be a positive number, got {scale!r}")
     if reference not in REFERENCE_PLANES:
         raise ValueError(f"reference must be one of {tuple(REFERENCE_PLANES)}, got {reference!r}")
+    bends = None
+    if bend is not None:
+        values = np.asarray(bend, dtype=np.float64)
+        try:
+            values = np.broadcast_to(values, shape)
+        except ValueError:
+            raise ValueError(f"bend of shape {values.shape} does not match texture coordinates "
+                             f"of shape {(*shape, 2)}") from None
+        if not np.all(np.isfinite(values)):
+            raise ValueError("bend values must be finite")
+        bends = np.ascontiguousarray(values.reshape(-1))
     return Rays(
         uv_mesh=np.ascontiguousarray(points.reshape(-1, 2)),
         view=np.ascontiguousarray(vectors.reshape(-1, 3)),
         scale=scale,
         reference=reference,
         shape=shape,
+        bend=bends,
     )

@@ -14,8 +14,11 @@ from .hits import Hits, Precompute
 from .rays import make_rays
 
 Kind = Literal["seed", "peer", "own", "truth"]
-#: what a kernel returns: t, fetches, iterations, converged (flat arrays of N rays)
-KernelResult = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: what a kernel returns: t, fetches, iterations, converged (flat arrays of N rays), and with the
+#: ``silhouettes`` option a fifth, ``hit`` (false where the ray left the relief volume)
+KernelResult = tuple[np.ndarray, ...]
+#: the option of methods that let a ray leave the relief volume (``reliefkit.methods._silhouette``)
+SILHOUETTES = "silhouettes"
 
 
 @dataclass(frozen=True)
@@ -86,8 +89,16 @@ class Method:
         return {p.name: p.default for p in self.params}
 
     def resolve(self, params: Mapping[str, Any]) -> dict[str, Any]:
-        """Defaults overridden by ``params``, each validated; unknown names are an error."""
+        """Defaults overridden by ``params``, each validated; unknown names are an error.
+
+        ``silhouettes`` given to a method without the option is an error when true and dropped
+        when false (so one setting can be handed to every method of a comparison).
+        """
         known = {p.name: p for p in self.params}
+        if SILHOUETTES in params and SILHOUETTES not in known:
+            if Param(SILHOUETTES, False, "").validate(params[SILHOUETTES]):
+                raise ValueError(f"method {self.name!r} does not support silhouettes yet")
+            params = {k: v for k, v in params.items() if k != SILHOUETTES}
         unknown = sorted(set(params) - set(known))
         if unknown:
             valid = ", ".join(known) or "none"
@@ -147,6 +158,7 @@ def trace(
     *,
     scale: float = 0.1,
     reference: str = "bottom",
+    bend: npt.ArrayLike | None = None,
     **params: Any,
 ) -> Hits:
     """Trace view rays through a relief with the method ``name``.
@@ -165,6 +177,11 @@ def trace(
         Relief depth ``s`` in texture units: the relief surface is ``z = s·h(u, v)``.
     reference : {"bottom", "top", "middle"}
         Where the polygon sits in the relief volume (DESIGN §2).
+    bend : (...) array_like, optional
+        Per-ray bend ``q`` of a curved reference surface (texture units⁻¹; see
+        ``reliefkit.methods._silhouette``), used by methods run with ``silhouettes=True``: the
+        ray then enters the volume at ``t_max``, its height is ``t·V_h + q·(t_max − t)²``, and
+        a ray that leaves the volume without a crossing is not ``valid``.
     **params
         The method's parameters (``reliefkit.methods.get(name).params``).
 
@@ -185,11 +202,12 @@ def trace(
     if not isinstance(field, HeightField):
         raise ValueError(f"field must be a reliefkit.HeightField, got {type(field).__name__}")
     resolved = method.resolve(params)
-    rays = make_rays(uv, view, scale, reference)
+    rays = make_rays(uv, view, scale, reference, bend)
     prepared, precompute = (None, None)
     if method.prepare is not None:
         prepared, precompute = _prepared(method, field, resolved)
-    t, fetches, iterations, converged = method.kernel(field, rays, prepared, **resolved)
+    t, fetches, iterations, converged, *rest = method.kernel(field, rays, prepared, **resolved)
+    valid = rest[0].astype(bool, copy=True) if rest else np.ones(t.shape, dtype=bool)
     field.fetches += int(fetches.sum())
     uv_found = rays.p0 + t[:, None] * rays.view[:, :2]
     hits = Hits(
@@ -198,7 +216,7 @@ def trace(
         fetches=fetches.astype(np.int32, copy=False),
         iterations=iterations.astype(np.int32, copy=False),
         converged=converged.astype(bool, copy=False),
-        valid=np.ones(t.shape, dtype=bool),
+        valid=valid,
         method=name,
         precompute=precompute,
     )

@@ -7,6 +7,8 @@ ends, ``t = t_b + (t_a − t_b)·f_b/(f_b − f_a)``, sample the height there an
 still brackets the surface (regula falsi, as Unity's loop does). The loop stops early when the
 ray-to-surface height gap there, ``|Δh| = |h − t·V_h/s|``, is at most ``tolerance`` (in height
 units, 0.01 by default). ``converged`` reports whether that test was met at the returned point.
+With ``silhouettes`` the search and the secant steps follow the bent ray of a curved surface and
+the search may miss (``reliefkit.methods._silhouette``).
 
 References
 ----------
@@ -23,31 +25,41 @@ from .._numba import kernel, prange
 from ..materials.sampling import bilinear
 from ._march import (
     CHUNK,
+    bent_linear_search,
     layer_count,
     layer_params,
     linear_search,
     run_search,
 )
+from ._silhouette import bent_gap
 from .registry import Method, Param, register
 
 
 @kernel
 def _secant(heights, wrap, pu, pv, vu, vv, vh, t_max, s, n_min, n_max, layers, early_exit,
-            scratch, secant_steps, tolerance, t_out, fetches, iterations, converged):
+            scratch, bend, silhouettes, secant_steps, tolerance, t_out, fetches, iterations,
+            converged, hit):
     for c in prange((pu.shape[0] + CHUNK - 1) // CHUNK):
         gaps = np.empty(scratch)
         for i in range(c * CHUNK, min(pu.shape[0], (c + 1) * CHUNK)):
             n = layer_count(vh[i], n_min, n_max, layers)
-            k, t_a, f_a, t_b, f_b, count = linear_search(heights, wrap, pu[i], pv[i], vu[i], vv[i],
-                                                         vh[i], s, t_max[i], n, early_exit, gaps)
+            q = bend[i] if silhouettes else 0.0
+            if silhouettes:
+                k, t_a, f_a, t_b, f_b, count = bent_linear_search(
+                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], q, n,
+                    early_exit, gaps)
+            else:
+                k, t_a, f_a, t_b, f_b, count = linear_search(
+                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], n, early_exit,
+                    gaps)
             steps = count
             t = t_b
-            done = abs(f_b) <= tolerance * s
-            if k > 0:  # k == 0: the top sample is on the surface, nothing to refine
+            done = k >= 0 and abs(f_b) <= tolerance * s
+            if k > 0:  # k == 0: the top sample is on the surface, nothing to refine; k < 0: miss
                 for _ in range(secant_steps):
                     t = t_b + (t_a - t_b) * (f_b / (f_b - f_a))
                     h = bilinear(heights, wrap, pu[i] + t * vu[i], pv[i] + t * vv[i])
-                    f = s * h - t * vh[i]
+                    f = bent_gap(h, t, vh[i], t_max[i], q, s)  # s·h − t·V_h when q = 0
                     count += 1
                     steps += 1
                     done = abs(f) <= tolerance * s  # |Δh| in height units is |f|/s
@@ -63,13 +75,14 @@ def _secant(heights, wrap, pu, pv, vu, vv, vh, t_max, s, n_min, n_max, layers, e
             fetches[i] = count
             iterations[i] = steps
             converged[i] = done
+            hit[i] = k >= 0
 
 
-def _kernel(field, rays, prepared, *, n_min, n_max, layers, early_exit, secant_steps,
-            tolerance):
+def _kernel(field, rays, prepared, *, n_min, n_max, layers, early_exit, silhouettes,
+            secant_steps, tolerance):
     return run_search(_secant, field, rays, n_min=n_min, n_max=n_max, layers=layers,
-                      early_exit=early_exit, extra=(secant_steps, tolerance),
-                      reports_convergence=True)
+                      early_exit=early_exit, silhouettes=silhouettes,
+                      extra=(secant_steps, tolerance))
 
 
 register(Method(

@@ -5,7 +5,9 @@ The ray is sampled at ``t_k = t_max·(1 − k/n)``, k = 0..n, and the first samp
 adapts to the view angle, ``n = round(mix(n_max, n_min, V_h))`` (8–32 by default, as in
 LearnOpenGL and Godot), or is fixed with ``layers``. One fetch per sampled layer (see
 ``reliefkit.methods._march``); the reference plane is ignored: the search spans the whole relief
-volume from ``P0``.
+volume from ``P0``. With ``silhouettes`` the layers follow the bent ray of a curved surface and a
+ray that leaves the volume with every sample above the surface is a miss
+(``reliefkit.methods._silhouette``).
 
 References
 ----------
@@ -19,6 +21,7 @@ import numpy as np
 from .._numba import kernel, prange
 from ._march import (
     CHUNK,
+    bent_linear_search,
     layer_count,
     layer_params,
     linear_search,
@@ -29,21 +32,29 @@ from .registry import Method, register
 
 @kernel
 def _steep(heights, wrap, pu, pv, vu, vv, vh, t_max, s, n_min, n_max, layers, early_exit,
-           scratch, t_out, fetches, iterations):
+           scratch, bend, silhouettes, t_out, fetches, iterations, converged, hit):
     for c in prange((pu.shape[0] + CHUNK - 1) // CHUNK):
         gaps = np.empty(scratch)
         for i in range(c * CHUNK, min(pu.shape[0], (c + 1) * CHUNK)):
             n = layer_count(vh[i], n_min, n_max, layers)
-            _, _, _, t_below, _, count = linear_search(heights, wrap, pu[i], pv[i], vu[i], vv[i],
-                                                       vh[i], s, t_max[i], n, early_exit, gaps)
+            if silhouettes:
+                k, _, _, t_below, _, count = bent_linear_search(
+                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], bend[i], n,
+                    early_exit, gaps)
+            else:
+                k, _, _, t_below, _, count = linear_search(
+                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], n, early_exit,
+                    gaps)
             t_out[i] = t_below
             fetches[i] = count
             iterations[i] = count
+            converged[i] = k >= 0
+            hit[i] = k >= 0
 
 
-def _kernel(field, rays, prepared, *, n_min, n_max, layers, early_exit):
+def _kernel(field, rays, prepared, *, n_min, n_max, layers, early_exit, silhouettes):
     return run_search(_steep, field, rays, n_min=n_min, n_max=n_max, layers=layers,
-                      early_exit=early_exit)
+                      early_exit=early_exit, silhouettes=silhouettes)
 
 
 register(Method(

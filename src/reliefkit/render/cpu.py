@@ -5,6 +5,12 @@ Stages: the scene's rays (:func:`reliefkit.scene.generate_rays`), the method's t
 surface, optional self-shadowing toward each light, and the paper's Blinn shading with the albedo
 and the normal read at the found uv. Every per-pixel loop runs on disjoint pixels, so the same
 inputs give bit-identical images on any number of threads.
+
+A method run with ``silhouettes=True`` (``reliefkit.methods._silhouette``) is handed the rays of
+the top of the relief volume — the surface moved out by ``(1 − k)·s`` (:func:`silhouette_rays`),
+the mesh itself with the ``top`` plane — with each ray's bend; a ray that leaves the volume
+without a hit shows the background and has no depth. On a curved surface ``with_error`` measures
+against the curved ground truth (:mod:`reliefkit.evaluate.curved`), not the tangent-space one.
 """
 
 from __future__ import annotations
@@ -47,6 +53,20 @@ def check_scale(scale: Any) -> float:
     return value
 
 
+def silhouette_rays(scene: Scene, scale: float, reference: str):
+    """The pixel rays a method with ``silhouettes`` traces, with the uv and bend it is given.
+
+    Returns ``(rays, uv_mesh, bend, t_point)``: the rays of the top of the relief volume, the
+    anchor's uv on each (``uv − (1 − k)·t_max·V_uv``), the per-ray bend, and the ray parameter
+    of the point the rays met (``t_max``), for depth.
+    """
+    k = registry.REFERENCE_PLANES[reference]
+    rays = generate_rays(scene, offset=(1.0 - k) * scale)
+    t_max = scale / rays.view[:, 2]
+    uv_mesh = rays.uv - ((1.0 - k) * t_max)[:, None] * rays.view[:, :2]
+    return rays, uv_mesh, rays.bend(), t_max
+
+
 def render_cpu(
     scene: Scene,
     material: Material | HeightField,
@@ -75,14 +95,22 @@ def render_cpu(
     if mode not in SHADOW_MODES:
         raise ValueError(f"shadows must be one of {SHADOW_MODES}, got {shadows!r}")
     field = material.height
-    rays = generate_rays(scene)
+    if reference not in registry.REFERENCE_PLANES:
+        raise ValueError(f"reference must be one of {tuple(registry.REFERENCE_PLANES)}, "
+                         f"got {reference!r}")
+    if resolved.get("silhouettes", False):
+        rays, uv_mesh, bend, t_point = silhouette_rays(scene, s, reference)
+    else:
+        rays = generate_rays(scene)
+        uv_mesh, bend = rays.uv, None
+        t_point = registry.REFERENCE_PLANES[reference] * s / rays.view[:, 2]
     seconds: dict[str, float] = {"rays": time.perf_counter() - start}
 
     tic = time.perf_counter()
-    hits = registry.trace(method, field, rays.uv, rays.view, scale=s, reference=reference,
-                          **resolved)
+    hits = registry.trace(method, field, uv_mesh, rays.view, scale=s, reference=reference,
+                          bend=bend, **resolved)
     seconds["trace"] = time.perf_counter() - tic
-    hits.valid = rays.inside(hits.uv)
+    hits.valid = hits.valid & rays.inside(hits.uv)
 
     tic = time.perf_counter()
     visibility, shadow_fetches = shadow_visibility(field, hits.uv, rays.light, scale=s,
@@ -94,12 +122,13 @@ def render_cpu(
     seconds["shade"] = time.perf_counter() - tic
 
     error = None
-    if with_error:
+    curved_truth = with_error and scene.surface.curved
+    if with_error and not curved_truth:
         tic = time.perf_counter()
         if method == "exact":
             truth_uv = hits.uv
         else:
-            truth_uv = registry.trace("exact", field, rays.uv, rays.view, scale=s,
+            truth_uv = registry.trace("exact", field, uv_mesh, rays.view, scale=s,
                                       reference=reference).uv
         error = rays.scatter(field.distance_texels(hits.uv, truth_uv), np.nan)
         seconds["exact"] = time.perf_counter() - tic
@@ -107,13 +136,12 @@ def render_cpu(
     shown = hits.valid
     background = np.asarray(scene.background, dtype=np.float32)
     colour = np.where(shown[:, None], colour.astype(np.float32), background)
-    t_ref = registry.REFERENCE_PLANES[reference] * s / rays.view[:, 2]
-    depth = np.where(shown, rays.depth(hits.t, t_ref), np.inf)
+    depth = np.where(shown, rays.depth(hits.t, t_point), np.inf)
     height, width = rays.shape
     image = np.broadcast_to(background, (height, width, 3)).copy()
     image.reshape(-1, 3)[rays.pixel] = colour
     seconds["total"] = time.perf_counter() - start
-    return RenderResult(
+    result = RenderResult(
         image=image,
         mask=rays.scatter(shown, False),
         covered=rays.mask.copy(),
@@ -134,3 +162,18 @@ def render_cpu(
         params=resolved,
         seconds=seconds,
     )
+    if curved_truth:
+        result = with_curved_error(result, scene, field, scale=s, reference=reference)
+    return result
+
+
+def with_curved_error(result: RenderResult, scene: Scene, field: HeightField, *, scale: float,
+                      reference: str) -> RenderResult:
+    """``result`` with its error against the curved ground truth (NaN where either misses)."""
+    from ..evaluate.curved import curved_errors, trace_curved
+
+    tic = time.perf_counter()
+    truth = trace_curved(scene, field, scale=scale, reference=reference)
+    result.error = curved_errors(result, truth, field)["error"]
+    result.seconds["exact"] = time.perf_counter() - tic
+    return result

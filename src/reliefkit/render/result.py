@@ -89,10 +89,13 @@ class RenderResult:
             mean_shadow_fetches=float(self.shadow_fetches[covered].mean()),
         )
         if self.error is not None:
+            # on a curved surface the error is NaN where the method or the truth shows nothing
             error = self.error[covered]
-            stats.update(
-                mean_error=float(error.mean()),
-                p95_error=float(np.percentile(error, 95)),
-                share_over_1=float((error > 1.0).mean()),
-            )
+            error = error[np.isfinite(error)]
+            if error.size:
+                stats.update(
+                    mean_error=float(error.mean()),
+                    p95_error=float(np.percentile(error, 95)),
+                    share_over_1=float((error > 1.0).mean()),
+                )
         return stats

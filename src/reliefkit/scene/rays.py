@@ -4,7 +4,11 @@
 both trace exactly the same rays. For every pixel whose eye ray meets the surface it gives the
 mesh texture coordinate (where the ray meets the polygon), the unit tangent-space view vector V
 (toward the eye, ``V_h > 0``), the light vectors L and radiance per light, the world position and
-distance of the mesh point, and what converts a found ``t`` to depth.
+distance of the mesh point, and what converts a found ``t`` to depth. On a curved surface it also
+gives the surface's curvature and local texture scale there, from which :meth:`PixelRays.bend`
+makes the per-ray bend of the ``silhouettes`` option (``reliefkit.methods._silhouette``).
+``generate_rays(scene, offset=c)`` meets the surface moved out along its normal by ``c`` texture
+units (the top of a relief volume that rises above the mesh).
 """
 
 from __future__ import annotations
@@ -43,11 +47,17 @@ class PixelRays:
     axial : (N,) float64
         Cosine between the eye ray and the camera's forward axis (view-space z = distance·axial).
     world_per_uv : float
-        World units per texture unit on the surface.
+        World units per texture unit on the surface (its nominal value; ``scale`` is per pixel).
     uv_bounds : ((u0, u1), (v0, v1)) or None
         Where a found uv must stay on a bordered surface; None when the relief tiles.
     frame : (N, 3, 3) float64
         Rows T, B, N (world) at the mesh point.
+    curvature : (N, 3) float64
+        The surface's second fundamental form ``(L, M, N)`` in the (T, B) frame, world units⁻¹.
+    scale : (N,) float64
+        World units per texture unit at the mesh point.
+    offset : float
+        Texture units the intersected surface was moved out along the normal (0: the mesh).
     """
 
     shape: tuple[int, int]
@@ -63,6 +73,9 @@ class PixelRays:
     world_per_uv: float
     uv_bounds: tuple[tuple[float, float], tuple[float, float]] | None
     frame: np.ndarray
+    curvature: np.ndarray
+    scale: np.ndarray
+    offset: float = 0.0
 
     @property
     def count(self) -> int:
@@ -78,9 +91,17 @@ class PixelRays:
     def depth(self, t: np.ndarray, t_ref: np.ndarray) -> np.ndarray:
         """View-space depth (world units along the camera axis) of the found points.
 
-        The found point is ``(t − t_ref)·V`` (texture units) from the mesh point, toward the eye.
+        The found point is ``(t − t_ref)·V`` (texture units) from the mesh point (the ray's point
+        at ``t_ref``), toward the eye.
         """
-        return (self.distance - (t - t_ref) * self.world_per_uv) * self.axial
+        return (self.distance - (t - t_ref) * self.scale) * self.axial
+
+    def bend(self) -> np.ndarray:
+        """(N,) per-ray bend ``q`` of the curved reference surface (texture units⁻¹), for methods
+        run with ``silhouettes`` (``reliefkit.methods._silhouette``)."""
+        from ..methods._silhouette import bend_values
+
+        return bend_values(self.curvature, self.view, self.scale)
 
     def scatter(self, values: np.ndarray, fill: float | bool | int) -> np.ndarray:
         """Per-covered-pixel ``values`` (N, ...) placed in an (H, W, ...) image of ``fill``."""
@@ -96,13 +117,16 @@ def _to_tangent(frame: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     return local / np.sqrt(np.sum(local * local, axis=-1, keepdims=True))
 
 
-def generate_rays(scene: Scene) -> PixelRays:
+def generate_rays(scene: Scene, *, offset: float = 0.0) -> PixelRays:
     """The tangent-space rays of every pixel of ``scene`` (a pure function of the scene).
 
     Parameters
     ----------
     scene : Scene
         Camera, surface and lights.
+    offset : float
+        Meet the surface moved out along its normal by this many texture units (its local scale
+        times this in the world); the frame, curvature and uv are those of the foot point.
 
     Returns
     -------
@@ -117,17 +141,20 @@ def generate_rays(scene: Scene) -> PixelRays:
     >>> rays.view.shape[1], bool(rays.view[:, 2].min() > 0)
     (3, True)
     """
-    return _generate(scene)
+    offset = float(offset)
+    if not np.isfinite(offset) or offset < 0.0:
+        raise ValueError(f"ray offset must be a non-negative number, got {offset!r}")
+    return _generate(scene, offset)
 
 
 @functools.lru_cache(maxsize=8)
-def _generate(scene: Scene) -> PixelRays:
+def _generate(scene: Scene, offset: float) -> PixelRays:
     # a scene is frozen and hashable: renders of one scene by several methods share its rays,
     # which are therefore returned read-only
     camera = scene.camera
     origin = np.asarray(camera.position, dtype=np.float64)
     directions = camera.directions()
-    hits = scene.surface.intersect(origin, directions)
+    hits = scene.surface.intersect(origin, directions, offset)
     covered = hits.hit
     frame = hits.frame[covered]
     view = _to_tangent(frame, -directions[covered])
@@ -160,6 +187,9 @@ def _generate(scene: Scene) -> PixelRays:
         world_per_uv=float(scene.surface.world_per_uv),
         uv_bounds=scene.surface.uv_bounds,
         frame=frame,
+        curvature=np.ascontiguousarray(hits.curvature[covered][keep]),
+        scale=np.ascontiguousarray(hits.scale[covered][keep]),
+        offset=offset,
     )
     for value in vars(rays).values():
         if isinstance(value, np.ndarray):

@@ -9,10 +9,21 @@ import numpy.typing as npt
 
 from ..shading.blinn import BlinnPhong
 from .camera import Camera
+from .curved import Sphere, Torus
 from .lights import DirectionalLight, Light, PointLight
-from .surfaces import Cylinder, Plane, Surface
+from .surfaces import Cylinder, Plane
 
-SURFACES: tuple[str, ...] = ("plane", "cylinder")
+#: the built-in surfaces by name (a loaded mesh is a :class:`reliefkit.scene.mesh.Mesh`)
+SURFACES: tuple[str, ...] = ("plane", "cylinder", "sphere", "torus")
+
+
+def _surface_types() -> tuple[type, ...]:
+    from .mesh import Mesh
+
+    return (Plane, Cylinder, Sphere, Torus, Mesh)
+
+
+Surface = Plane | Cylinder | Sphere | Torus
 
 
 def default_lights() -> tuple[Light, ...]:
@@ -30,7 +41,7 @@ class Scene:
     Parameters
     ----------
     camera : Camera
-    surface : Plane or Cylinder
+    surface : Plane, Cylinder, Sphere, Torus or Mesh
     lights : sequence of DirectionalLight or PointLight
         At least one.
     shading : BlinnPhong
@@ -48,8 +59,9 @@ class Scene:
     def __post_init__(self) -> None:
         if not isinstance(self.camera, Camera):
             raise ValueError(f"camera must be a reliefkit.scene.Camera, got {self.camera!r}")
-        if not isinstance(self.surface, Plane | Cylinder):
-            raise ValueError(f"surface must be a Plane or a Cylinder, got {self.surface!r}")
+        if not isinstance(self.surface, _surface_types()):
+            raise ValueError(f"surface must be a Plane, Cylinder, Sphere, Torus or Mesh, got "
+                             f"{type(self.surface).__name__}")
         lights = tuple(self.lights)
         if not lights or not all(isinstance(x, DirectionalLight | PointLight) for x in lights):
             raise ValueError("a scene needs at least one DirectionalLight or PointLight")
@@ -84,14 +96,19 @@ def make_scene(
         Azimuth φ of the eye, degrees (DESIGN §2's V(θ, φ) at the image centre).
     width, height : int
         Resolution.
-    surface : {"plane", "cylinder"} or a surface
-        A 4 × 4 plane with one texture per world unit, or a cylinder of radius 0.5.
+    surface : {"plane", "cylinder", "sphere", "torus"} or a surface
+        A 4 × 4 plane with one texture per world unit, a cylinder of radius 0.5, a sphere of
+        radius 0.5, a torus with a tube of radius 0.25, or a loaded mesh
+        (:func:`reliefkit.scene.load_mesh`). The camera looks at the plane's centre, the top of
+        the cylinder, and the centre of the others.
     distance : float, optional
-        Eye to target (default 1.6 for the plane, 2.2 for the cylinder).
+        Eye to target (default 1.6 for the plane, 2.2 for the cylinder and the sphere, 3.2 for
+        the torus, 2.2 times a mesh's bounding radius).
     fov : float
         Vertical field of view, degrees.
     tiling : float, optional
-        Texture repeats across the plane (default 4) or around the cylinder (default 2).
+        Texture repeats across the plane (default 4), around the cylinder (2), the sphere's
+        equator (4) or the torus's axis (8; half as many around its tube).
     borders : bool
         Cut hits that leave the surface (silhouettes) instead of tiling past its edges.
     lights : tuple of lights, optional
@@ -105,20 +122,23 @@ def make_scene(
     (48, 64)
     """
     if isinstance(surface, str):
-        if surface == "plane":
-            surface = Plane(size=4.0, tiling=4.0 if tiling is None else tiling, tiles=not borders)
-        elif surface == "cylinder":
-            surface = Cylinder(radius=0.5, length=2.0, tiling=2.0 if tiling is None else tiling,
-                               tiles=not borders)
-        else:
-            raise ValueError(f"unknown surface {surface!r} (valid: {', '.join(SURFACES)})")
-    if distance is None:
-        distance = 1.6 if isinstance(surface, Plane) else 2.2
+        surface = builtin_surface(surface, tiling=tiling, borders=borders)
     target = (0.0, 0.0, 0.0)
     if isinstance(surface, Plane):
         target = (surface.center[0], surface.center[1], surface.elevation)
+        default_distance = 1.6
     elif isinstance(surface, Cylinder):
         target = (0.0, 0.0, surface.radius)
+        default_distance = 2.2
+    elif isinstance(surface, Sphere):
+        default_distance = 4.4 * surface.radius
+    elif isinstance(surface, Torus):
+        default_distance = 2.0 * surface.bounding_radius
+    else:
+        target = tuple(surface.center)
+        default_distance = 2.2 * surface.bounding_radius
+    if distance is None:
+        distance = default_distance
     camera = Camera.orbit(view, azimuth, distance, target=target, fov=fov, width=width,
                           height=height)
     return Scene(
@@ -127,3 +147,18 @@ def make_scene(
         lights=default_lights() if lights is None else tuple(lights),
         shading=BlinnPhong() if shading is None else shading,
     )
+
+
+def builtin_surface(name: str, *, tiling: float | None = None, borders: bool = False) -> Surface:
+    """The built-in surface ``name`` (one of :data:`SURFACES`) with its default size."""
+    if name == "plane":
+        return Plane(size=4.0, tiling=4.0 if tiling is None else tiling, tiles=not borders)
+    if name == "cylinder":
+        return Cylinder(radius=0.5, length=2.0, tiling=2.0 if tiling is None else tiling,
+                        tiles=not borders)
+    if name == "sphere":
+        return Sphere(radius=0.5, tiling=4.0 if tiling is None else tiling)
+    if name == "torus":
+        repeats = 8.0 if tiling is None else tiling
+        return Torus(tube=0.25, tiling=repeats, tube_tiling=repeats / 2.0)
+    raise ValueError(f"unknown surface {name!r} (valid: {', '.join(SURFACES)}, or a mesh file)")
