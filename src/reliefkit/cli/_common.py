@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import sys
+import warnings
 import zlib
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -17,6 +19,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from .. import methods as registry
 from ..methods.rays import REFERENCE_PLANES
 from ..scene import SURFACES, DirectionalLight, PointLight, make_scene
+from ..scene.mesh_io import SUFFIXES as MESH_SUFFIXES
 from ..scene.scene import Scene
 from ..shading import SHADOW_MODES
 from . import CLIError
@@ -197,14 +200,17 @@ def add_scene_options(parser: argparse.ArgumentParser, *, size: str = "320x240",
                        help="view azimuth φ (default 30)")
     group.add_argument("--size", default=size, metavar="WxH",
                        help=f"image resolution, WxH or N (default {size})")
-    group.add_argument("--surface", choices=SURFACES, default="plane",
-                       help="what the relief is mapped onto (default plane)")
+    group.add_argument("--surface", default="plane", metavar="NAME|FILE",
+                       help=f"what the relief is mapped onto: {', '.join(SURFACES)}, or a mesh "
+                       "file with texture coordinates (.obj, .gltf, .glb) (default plane)")
     group.add_argument("--tiling", type=float, default=None,
-                       help="texture repeats across the plane (4) or around the cylinder (2)")
+                       help="texture repeats across the plane (4), around the cylinder (2), the "
+                       "sphere's equator (4) or the torus (8)")
     group.add_argument("--borders", action="store_true",
-                       help="cut hits that leave the surface (silhouettes) instead of tiling")
+                       help="cut hits that leave the plane or cylinder instead of tiling")
     group.add_argument("--distance", type=float, default=None,
-                       help="eye distance from the target (default 1.6 plane, 2.2 cylinder)")
+                       help="eye distance from the target (default 1.6 plane, 2.2 cylinder and "
+                       "sphere, 3.2 torus)")
     group.add_argument("--fov", type=float, default=40.0, help="vertical field of view (deg)")
     group.add_argument("--lights", nargs="+", default=None, metavar="SPEC",
                        help="lights: dir:THETA,PHI[,INTENSITY[,RRGGBB]] or "
@@ -221,12 +227,40 @@ def add_scene_options(parser: argparse.ArgumentParser, *, size: str = "320x240",
                        "and statistics are the centre ray's")
 
 
+def surface_from_args(args: argparse.Namespace):
+    """The built-in surface named by ``--surface``, or the mesh file it names (loaded once; its
+    warnings printed as ``reliefkit: warning: ...`` lines on stderr)."""
+    spec = args.surface
+    if spec in SURFACES:
+        return spec
+    cached = getattr(args, "_surface_mesh", None)
+    if cached is not None:
+        return cached
+    path = Path(spec)
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise CLIError(f"surface {spec!r} is neither a built-in ({', '.join(SURFACES)}) nor a "
+                       f"mesh file ({', '.join(MESH_SUFFIXES)})")
+    from ..scene import MeshWarning, load_mesh
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MeshWarning)
+        try:
+            mesh = load_mesh(path)
+        except (ValueError, OSError) as error:
+            raise CLIError(f"cannot load mesh {spec!r}: {error}") from None
+    for item in caught:
+        if issubclass(item.category, MeshWarning):
+            print(f"reliefkit: warning: {item.message}", file=sys.stderr)
+    args._surface_mesh = mesh
+    return mesh
+
+
 def scene_from_args(args: argparse.Namespace, view: float | None = None) -> Scene:
     width, height = parse_size(args.size)
     lights = None if args.lights is None else tuple(parse_light(s) for s in args.lights)
     return make_scene(args.view if view is None else view, args.azimuth, width=width,
-                      height=height, surface=args.surface, distance=args.distance, fov=args.fov,
-                      tiling=args.tiling, borders=args.borders, lights=lights)
+                      height=height, surface=surface_from_args(args), distance=args.distance,
+                      fov=args.fov, tiling=args.tiling, borders=args.borders, lights=lights)
 
 
 # ---------------------------------------------------------------- materials

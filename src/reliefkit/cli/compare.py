@@ -6,12 +6,19 @@ The paper's Figure 5 sets (a) its iterative method beside (b) traditional parall
 ``iterative_robust`` and the ``exact`` reference, each with a heat map of its texture-coordinate
 error in texels and a caption (mean error, share of pixels more than 1 texel off, mean fetches).
 The output is one PNG grid (matplotlib) and a small self-contained HTML page beside it.
+
+On a curved surface (``--surface sphere``, ``torus``, ``cylinder`` or a mesh file) the reference
+is the curved ground truth (``reliefkit.evaluate.curved``: the eye ray against the displaced
+surface in 3-D), shown last; every method, ``exact`` included, is measured against it, and the
+captions add the silhouette error (pixels wrongly covered or uncovered, as a share of the true
+outline's length).
 """
 
 from __future__ import annotations
 
 import argparse
 import base64
+import dataclasses
 import html
 import io
 import sys
@@ -50,6 +57,7 @@ LABELS: dict[str, str] = {
     "pom": "pom — parallax occlusion mapping",
     "iterative_robust": "iterative_robust — reliefkit",
     "exact": "exact — the reference",
+    "curved_truth": "curved ground truth — traced in 3-D",
 }
 #: error heat maps saturate here (texels)
 ERROR_LIMIT = 4.0
@@ -57,6 +65,7 @@ ERROR_LIMIT = 4.0
 EXAMPLE = """examples:
   reliefkit compare --material bricks --view 75 -o compare.png
   reliefkit compare --view 80 --methods parallax,iterative,exact --size 640x480 -o fig5.png
+  reliefkit compare --surface sphere --reference-plane top --silhouettes true -o sphere.png
 """
 
 
@@ -72,6 +81,8 @@ class Comparison:
     azimuth: float
     results: list[RenderResult] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    #: per method, on a curved surface: the silhouette error against the curved ground truth
+    silhouette: dict[str, float] = field(default_factory=dict)
 
     def rows(self) -> list[dict[str, Any]]:
         """One summary row per method (what the table, the captions and the page show)."""
@@ -88,6 +99,7 @@ class Comparison:
                 "p95_fetches": stats.get("p95_fetches", float("nan")),
                 "converged_share": stats.get("converged_share", float("nan")),
                 "seconds": result.seconds.get("trace", float("nan")),
+                "silhouette_error": self.silhouette.get(result.method, float("nan")),
             })
         return rows
 
@@ -115,6 +127,10 @@ def run_comparison(
     available = [m for m in methods if m in registry.names()]
     notes = [f"method {m!r} is not registered in this build of reliefkit; skipped"
              for m in methods if m not in registry.names()]
+    if scene.surface.curved:
+        return _curved_comparison(scene, material, available, notes, view=view, azimuth=azimuth,
+                                  scale=scale, reference=reference, shadows=shadows,
+                                  params=params, samples=samples, advance=advance)
     truth = render(scene, material, "exact", scale=scale, reference=reference, shadows=shadows,
                    with_error=True, samples=samples, **params.get("exact", {}))
     field_ = truth_field(material)
@@ -136,14 +152,57 @@ def run_comparison(
     return comparison
 
 
+def _curved_comparison(scene: Scene, material, methods: Sequence[str], notes: list[str], *,
+                       view: float, azimuth: float, scale: float | None, reference: str,
+                       shadows: str | None, params: dict[str, dict[str, Any]], samples: int,
+                       advance: Callable[[str], None] | None) -> Comparison:
+    """The comparison on a curved surface: every method against the curved ground truth."""
+    from ..evaluate.curved import render_curved_truth, silhouette_error
+    from ..render import _downsample
+
+    if samples > 1:
+        big = dataclasses.replace(scene, camera=dataclasses.replace(
+            scene.camera, width=scene.camera.width * samples,
+            height=scene.camera.height * samples))
+        truth = _downsample(render_curved_truth(big, material, scale=scale, reference=reference,
+                                                shadows=shadows), samples)
+    else:
+        truth = render_curved_truth(scene, material, scale=scale, reference=reference,
+                                    shadows=shadows)
+    field_ = truth_field(material)
+    comparison = Comparison(scene=scene, material=truth.material, scale=truth.scale,
+                            reference=reference, view=view, azimuth=azimuth, notes=notes)
+    wanted = any(p.get("silhouettes") for p in params.values())
+    for name in methods:
+        own = registry.get(name).resolve(params.get(name, {}))
+        if wanted and "silhouettes" not in own:
+            notes.append(f"{name} does not support silhouettes yet; drawn without")
+        result = render(scene, material, name, scale=scale, reference=reference,
+                        shadows=shadows, samples=samples, **params.get(name, {}))
+        both = result.mask & truth.mask
+        error = np.full(result.t.shape, np.nan)
+        error[both] = field_.distance_texels(result.uv[both], truth.uv[both])
+        result.error = error
+        comparison.silhouette[name] = silhouette_error(result.mask, truth.mask)
+        comparison.results.append(result)
+        if advance is not None:
+            advance(name)
+    comparison.silhouette["curved_truth"] = 0.0
+    comparison.results.append(truth)
+    return comparison
+
+
 def truth_field(material):
     from ..render.cpu import as_material
     return as_material(material).height
 
 
 def caption(row: dict[str, Any]) -> str:
-    return (f"mean error {row['mean_error']:.3f} texels\n"
+    text = (f"mean error {row['mean_error']:.3f} texels\n"
             f"{100 * row['share_over_1']:.2f}% > 1 texel · {row['mean_fetches']:.1f} fetches")
+    if np.isfinite(row.get("silhouette_error", float("nan"))):
+        text += f"\nsilhouette error {100 * row['silhouette_error']:.1f}% of the outline"
+    return text
 
 
 def title(comparison: Comparison) -> str:
@@ -235,15 +294,22 @@ the height map; fetches are height reads per pixel.</p>
 
 def summary_table(rows: Sequence[dict[str, Any]], *, title_text: str) -> Table:
     table = Table(title=title_text, box=box.SIMPLE_HEAD)
-    for column in ("θ", "method", "mean err (tx)", "p95 err", "> 1 tx", "fetches", "p95 f",
-                   "converged", "trace s"):
+    curved = any(np.isfinite(r.get("silhouette_error", float("nan"))) for r in rows)
+    columns = ["θ", "method", "mean err (tx)", "p95 err", "> 1 tx", "fetches", "p95 f",
+               "converged", "trace s"]
+    if curved:
+        columns.append("silhouette err")
+    for column in columns:
         table.add_column(column, justify="left" if column == "method" else "right",
                          no_wrap=True)
     for r in rows:
-        table.add_row(f"{r['view']:g}°", r["method"], f"{r['mean_error']:.3f}",
-                      f"{r['p95_error']:.3f}", f"{100 * r['share_over_1']:.2f}%",
-                      f"{r['mean_fetches']:.2f}", f"{r['p95_fetches']:.0f}",
-                      f"{100 * r['converged_share']:.1f}%", f"{r['seconds']:.2f}")
+        cells = [f"{r['view']:g}°", r["method"], f"{r['mean_error']:.3f}",
+                 f"{r['p95_error']:.3f}", f"{100 * r['share_over_1']:.2f}%",
+                 f"{r['mean_fetches']:.2f}", f"{r['p95_fetches']:.0f}",
+                 f"{100 * r['converged_share']:.1f}%", f"{r['seconds']:.2f}"]
+        if curved:
+            cells.append(f"{100 * r['silhouette_error']:.1f}%")
+        table.add_row(*cells)
     return table
 
 

@@ -22,6 +22,8 @@ EXAMPLE = """examples:
   reliefkit render --material bricks --method iterative --view 75 --azimuth 30 -o out.png
   reliefkit render --material rock_height.png --method pom --layers 64 --shadows soft -o pom.png
   reliefkit render --method iterative --max-iterations 32 --reference-plane top --error -o i.png
+  reliefkit render --surface sphere --method pom --silhouettes true --reference-plane top -o s.png
+  reliefkit render --surface model.glb --method relief --silhouettes true -o model.png
 """
 
 
@@ -29,9 +31,11 @@ def add_parser(sub) -> None:
     parser = sub.add_parser(
         "render",
         help="render a material with one displacement method",
-        description="Render a relief material on a plane or a cylinder with one displacement "
-        "method, lit by the paper's Blinn model; write a PNG (sRGB) or .npy (linear) image and "
-        "optionally its AOVs (uv, depth, fetches, iterations, converged, ...) as .npy files.",
+        description="Render a relief material on a plane, a cylinder, a sphere, a torus or a mesh "
+        "file with one displacement method, lit by the paper's Blinn model; write a PNG (sRGB) "
+        "or .npy (linear) image and optionally its AOVs (uv, depth, fetches, iterations, "
+        "converged, ...) as .npy files. On a curved surface --error measures against the "
+        "curved ground truth, traced in 3-D.",
         epilog=EXAMPLE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

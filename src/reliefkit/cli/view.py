@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from .. import methods as registry
-from ._common import add_material_options, load_material, parse_size
+from ..scene import SURFACES
+from ._common import add_material_options, load_material, parse_size, surface_from_args
 
 
 def add_parser(sub) -> None:
@@ -14,8 +15,8 @@ def add_parser(sub) -> None:
         help="open an interactive viewer (orbit with the mouse, switch methods by key)",
         description="Open a window showing a relief material rendered by the GL backend: left "
         "drag orbits, right drag moves the light, M/N switch method, +/- scale, [/] layers or "
-        "iterations, S shadows, R reference plane, O overlay, Esc quits.",
-        epilog="example: reliefkit view --material bricks --method pom",
+        "iterations, S shadows, R reference plane, C silhouettes, O overlay, Esc quits.",
+        epilog="example: reliefkit view --material bricks --method pom --surface sphere",
     )
     add_material_options(parser)
     parser.add_argument("--method", default="iterative", choices=registry.names(),
@@ -24,6 +25,11 @@ def add_parser(sub) -> None:
                         help="view angle θ from the normal (default 60)")
     parser.add_argument("--azimuth", type=float, default=30.0, metavar="DEG")
     parser.add_argument("--size", default="640x480", metavar="WxH", help="window size")
+    parser.add_argument("--surface", default="plane", metavar="NAME|FILE",
+                        help=f"what the relief is mapped onto: {', '.join(SURFACES)}, or a mesh "
+                        "file (.obj, .gltf, .glb) (default plane)")
+    parser.add_argument("--silhouettes", action="store_true",
+                        help="start with silhouettes on (methods that support them; C toggles)")
     parser.add_argument("--screenshot", metavar="FILE.png",
                         help="save the first frame, read back from the window, as a PNG")
     parser.add_argument("--frames", type=int, default=None, metavar="N",
@@ -41,6 +47,9 @@ def run(args: argparse.Namespace) -> int:
     width, height = parse_size(args.size)
     material = load_material(args)
     scale = material.default_scale if args.scale is None else args.scale
+    surface = surface_from_args(args)
     state = ViewState(method=args.method, scale=float(scale), view=args.view,
-                      azimuth=args.azimuth, width=width, height=height)
+                      azimuth=args.azimuth, width=width, height=height, surface=surface)
+    if args.silhouettes:
+        state.toggle_silhouettes()
     return run_viewer(material, state, screenshot=args.screenshot, frames=args.frames)

@@ -71,8 +71,8 @@ def _bent_single_step(heights, wrap, um, vm, vh, s, ref_factor, mode, bend, t_ou
         else:
             theta = math.acos(vh[k])
             t = t_ref + g * math.sqrt(1.0 + theta * theta)
-        if t < t_lo:
-            inside = inside and reaches_bottom
+        if t < t_lo:  # (parallax's root is never below t_lo: only rounding lands there)
+            inside = inside and (reaches_bottom or mode == PARALLAX)
             t = t_lo
         t_out[k] = min(t, t_max)
         fetches[k] = 1

@@ -47,6 +47,7 @@ def trace(
     *,
     scale: float = 0.1,
     reference: str = "bottom",
+    bend: npt.ArrayLike | None = None,
     height_format: str = "r32f",
     **params: Any,
 ) -> Hits:
@@ -66,6 +67,9 @@ def trace(
         Relief depth ``s`` in texture units.
     reference : {"bottom", "top", "middle"}
         Where the polygon sits in the relief volume (DESIGN §2).
+    bend : (...) array_like, optional
+        Per-ray bend of a curved surface, for methods run with ``silhouettes`` (as for
+        :func:`reliefkit.trace`).
     height_format : {"r32f", "r16", "r8"}
         The height texture's format.
     **params
@@ -94,21 +98,22 @@ def trace(
     if not isinstance(field, HeightField):
         raise ValueError(f"field must be a reliefkit.HeightField, got {type(field).__name__}")
     resolved = spec.resolve(params)
-    rays = make_rays(uv, view, scale, reference)
+    rays = make_rays(uv, view, scale, reference, bend)
     count = rays.uv_mesh.shape[0]
     rows, cols = grid_shape(count)
     padded = rows * cols
     uv_grid = np.zeros((padded, 2), dtype=np.float32)
     uv_grid[:count] = rays.uv_mesh
-    view_grid = np.zeros((padded, 3), dtype=np.float32)
+    view_grid = np.zeros((padded, 4), dtype=np.float32)
     view_grid[:, 2] = 1.0  # padding rays look straight down
-    view_grid[:count] = rays.view
+    view_grid[:count, :3] = rays.view
+    view_grid[:count, 3] = rays.bend_column()
 
     ctx = context()
     prog = gl_context.program("passes/trace.frag", method, {"RK_LOD0": True})
     textures, precompute = method_textures(spec, field, resolved, height_format)
     uv_tex = gl_context.float_texture(uv_grid.reshape(rows, cols, 2))
-    view_tex = gl_context.float_texture(view_grid.reshape(rows, cols, 3))
+    view_tex = gl_context.float_texture(view_grid.reshape(rows, cols, 4))
     target = ctx.texture((cols, rows), 4, dtype="f4")
     fbo = ctx.framebuffer(color_attachments=[target])
     vao = ctx.vertex_array(prog, [])
@@ -137,7 +142,7 @@ def trace(
         fetches=fetches,
         iterations=np.rint(out[:, 2]).astype(np.int32),
         converged=out[:, 3] > 0.5,
-        valid=np.ones(count, dtype=bool),
+        valid=out[:, 3] > -0.5,
         method=method,
         precompute=precompute,
     )

@@ -5,7 +5,8 @@ float textures, so both backends trace exactly the same rays; one full-screen pa
 method's shader, the self-shadowing march and the paper's Blinn shading per pixel, writes
 ``gl_FragDepth`` from the found t, and returns the image and the AOVs through float render
 targets. The found uv and the view depth are then recomputed from the GPU's t in float64, as the
-CPU backend computes them.
+CPU backend computes them. A method run with ``silhouettes`` gets the rays of the top of the
+relief volume with their bend (:func:`reliefkit.render.cpu.silhouette_rays`), as on the CPU.
 
 References
 ----------
@@ -28,7 +29,7 @@ from ..materials.material import Material
 from ..scene import Scene, generate_rays
 from ..shading import SHADOW_MODES
 from . import gl_context
-from .cpu import as_material, check_scale
+from .cpu import as_material, check_scale, silhouette_rays, with_curved_error
 from .gl_textures import method_textures
 from .result import RenderResult
 
@@ -49,21 +50,26 @@ class Frame:
     depth_buffer: np.ndarray  # (H, W): what gl_FragDepth wrote
     rays: Any
     seconds: float  # GPU pass, uploads and read-back included
+    uv_mesh: np.ndarray | None = None  # the anchor uv each ray was traced from
 
 
-def _pixel_inputs(rays, shape: tuple[int, int]) -> dict[str, np.ndarray]:
+def _pixel_inputs(rays, shape: tuple[int, int], uv_mesh: np.ndarray,
+                  bend: np.ndarray | None) -> dict[str, np.ndarray]:
     """Per-pixel float arrays (rows bottom-up, as GL stores them) of the scene's rays."""
     height, width = shape
     n_lights = rays.light.shape[1]
     uv = np.zeros((height * width, 4), dtype=np.float32)
-    uv[rays.pixel, :2] = rays.uv
+    uv[rays.pixel, :2] = uv_mesh
     uv[rays.pixel, 2] = 1.0
+    if bend is not None:
+        uv[rays.pixel, 3] = bend
     view = np.zeros((height * width, 4), dtype=np.float32)
     view[:, 2] = 1.0
     view[rays.pixel, :3] = rays.view
     depth = np.zeros((height * width, 4), dtype=np.float32)
     depth[rays.pixel, 0] = rays.distance
     depth[rays.pixel, 1] = rays.axial
+    depth[rays.pixel, 2] = rays.scale
     light = np.zeros((max(n_lights, 1), height * width, 4), dtype=np.float32)
     radiance = np.zeros_like(light)
     for i in range(n_lights):
@@ -89,7 +95,8 @@ class ScenePass:
     ``draw()`` runs the pass (again and again, for timing); ``read()`` returns the
     :class:`Frame`; ``release()`` (or leaving a ``with`` block) frees the GL objects.
     ``trace_glue`` replaces the method's call in the shader (the benchmark's fetch-only
-    baseline uses it).
+    baseline uses it). With a method's ``silhouettes`` on, the pass traces the rays of the top of
+    the relief volume (``rays`` given are used as they are).
     """
 
     def __init__(self, scene: Scene, material: Material, method: str,
@@ -101,7 +108,16 @@ class ScenePass:
                  extra_textures: dict[str, np.ndarray] | None = None) -> None:
         self.ctx = ctx = gl_context.context()
         self.start = time.perf_counter()
-        self.rays = rays = generate_rays(scene) if rays is None else rays
+        silhouettes = bool(resolved.get("silhouettes", False))
+        bend = None
+        if rays is None and silhouettes:
+            rays, uv_mesh, bend, _ = silhouette_rays(scene, scale, reference)
+        else:
+            rays = generate_rays(scene) if rays is None else rays
+            uv_mesh = rays.uv
+        self.rays = rays
+        self.uv_mesh = uv_mesh
+        self.point_factor = 1.0 if silhouettes else registry.REFERENCE_PLANES[reference]
         if rays.light.shape[1] > MAX_LIGHTS:
             raise ValueError(f"the gl backend shades at most {MAX_LIGHTS} lights, "
                              f"got {rays.light.shape[1]}")
@@ -121,7 +137,7 @@ class ScenePass:
         textures["rk_normal_map"] = gl_context.rgb_texture(normals, field.wrap, mipmaps=mipmaps)
         textures["rk_albedo_map"] = gl_context.rgb_texture(material.albedo, field.wrap,
                                                            mipmaps=mipmaps)
-        inputs = _pixel_inputs(rays, (height, width))
+        inputs = _pixel_inputs(rays, (height, width), uv_mesh, bend)
         for name, array in {**inputs, **(extra_textures or {})}.items():
             textures[name] = gl_context.float_texture(array)
         model = scene.shading
@@ -132,7 +148,7 @@ class ScenePass:
             "u_geometric_normal": int(geometric), "u_bounded": int(bounds is not None),
             "u_uv_bounds": (0.0, 0.0, 0.0, 0.0) if bounds is None else (*bounds[0], *bounds[1]),
             "u_background": tuple(float(c) for c in scene.background),
-            "u_world_per_uv": rays.world_per_uv, "u_near": NEAR, "u_far": FAR,
+            "u_point_factor": self.point_factor, "u_near": NEAR, "u_far": FAR,
             "u_height_size": (float(field.shape[1]), float(field.shape[0])),
             "u_fade_lod": (0.0, 1.0) if fade_lod is None else tuple(map(float, fade_lod)),
             "u_ambient": tuple(model.ambient), "u_ka": model.ka, "u_kd": model.kd,
@@ -183,7 +199,8 @@ class ScenePass:
         depth_buffer = np.frombuffer(self.depth_t.read(), dtype=np.float32).reshape(
             height, width)[::-1].copy()
         return Frame(colour=colour, hit=hit, extra=extra, depth_buffer=depth_buffer,
-                     rays=self.rays, seconds=time.perf_counter() - self.start)
+                     rays=self.rays, seconds=time.perf_counter() - self.start,
+                     uv_mesh=self.uv_mesh)
 
     def release(self) -> None:
         for resource in (self.vao, self.fbo, self.colour_t, self.hit_t, self.extra_t,
@@ -268,21 +285,25 @@ def render_gl(
     t = flat[:, 0]
     t_max = s / rays.view[:, 2]
     t_ref = registry.REFERENCE_PLANES[reference] * t_max
-    p0 = rays.uv - t_ref[:, None] * rays.view[:, :2]
+    uv_mesh = frame.uv_mesh
+    p0 = uv_mesh - t_ref[:, None] * rays.view[:, :2]
     uv = p0 + t[:, None] * rays.view[:, :2]
     valid = extra[:, 2] > 0.5
     seconds = {"gpu": frame.seconds}
     error = None
-    if with_error:
+    curved_truth = with_error and scene.surface.curved
+    if with_error and not curved_truth:
         tic = time.perf_counter()
-        truth = registry.trace("exact", material.height, rays.uv, rays.view, scale=s,
+        truth = registry.trace("exact", material.height, uv_mesh, rays.view, scale=s,
                                reference=reference).uv
         error = rays.scatter(material.height.distance_texels(uv, truth), np.nan)
         seconds["exact"] = time.perf_counter() - tic
-    depth = np.where(valid, rays.depth(t, t_ref), np.inf)
+    t_point = (1.0 if resolved.get("silhouettes", False) else
+               registry.REFERENCE_PLANES[reference]) * t_max
+    depth = np.where(valid, rays.depth(t, t_point), np.inf)
     image = np.ascontiguousarray(frame.colour[..., :3])
     seconds["total"] = time.perf_counter() - start
-    return RenderResult(
+    result = RenderResult(
         image=image,
         mask=rays.scatter(valid, False),
         covered=rays.mask.copy(),
@@ -303,3 +324,6 @@ def render_gl(
         params=resolved,
         seconds=seconds,
     )
+    if curved_truth:
+        result = with_curved_error(result, scene, material.height, scale=s, reference=reference)
+    return result

@@ -7,7 +7,8 @@ an overlay of the method, its settings, the frame time and the mean fetches per 
 
 Controls: left drag orbits the camera (view angle θ and azimuth), right drag moves the key light,
 M / N next / previous method, + / − scale, ] / [ more / fewer layers or iterations,
-S shadows (none, hard, soft), R reference plane, O overlay on / off, Esc quits.
+S shadows (none, hard, soft), R reference plane, C silhouettes on / off (curved surfaces),
+O overlay on / off, Esc quits.
 """
 
 from __future__ import annotations
@@ -52,16 +53,23 @@ class ViewState:
     width: int = 640
     height: int = 480
     params: dict[str, Any] = field(default_factory=dict)
+    #: a built-in surface's name or a loaded mesh (reliefkit.scene.make_scene's ``surface``)
+    surface: Any = "plane"
 
     def scene(self):
         key, fill = default_lights()
         key = DirectionalLight.from_angles(self.light_theta, self.light_phi, color=key.color,
                                            intensity=key.intensity)
         return make_scene(self.view, self.azimuth, width=self.width, height=self.height,
-                          lights=(key, fill))
+                          surface=self.surface, lights=(key, fill))
 
     def resolved(self) -> dict[str, Any]:
         return registry.get(self.method).resolve(self.params)
+
+    def toggle_silhouettes(self) -> None:
+        """Silhouettes on or off, for the methods that support them."""
+        if "silhouettes" in {p.name for p in registry.get(self.method).params}:
+            self.params = {**self.params, "silhouettes": not self.resolved()["silhouettes"]}
 
     def budget_param(self) -> str | None:
         names = [p.name for p in registry.get(self.method).params]
@@ -95,6 +103,8 @@ class ViewState:
             parts.append(f"{self.budget_param()}={budget}")
         if self.shadows != "none":
             parts.append(f"{self.shadows} shadows")
+        if self.resolved().get("silhouettes"):
+            parts.append("silhouettes")
         return "  ".join(parts)
 
 
@@ -102,7 +112,7 @@ def render_frame(material: Material, state: ViewState) -> tuple[np.ndarray, floa
     """One frame of ``state``: the sRGB 8-bit image (H, W, 3), its seconds, the mean fetches."""
     frame = run_pass(state.scene(), material, state.method, state.resolved(), scale=state.scale,
                      reference=state.reference, shadows=state.shadows)
-    fetches = frame.hit[..., 1][frame.extra[..., 3] > 0.5]
+    fetches = frame.hit[..., 1][frame.extra[..., 3] > 0.5]  # every traced pixel
     mean_fetches = float(fetches.mean()) if fetches.size else 0.0
     image = quantize(frame.colour[..., :3], 8)
     return image, frame.seconds, mean_fetches
@@ -202,6 +212,8 @@ def run_viewer(material: Material, state: ViewState, *, screenshot: str | None =
         elif symbol == key.R:
             planes = list(registry.REFERENCE_PLANES)
             state.reference = planes[(planes.index(state.reference) + 1) % len(planes)]
+        elif symbol == key.C:
+            state.toggle_silhouettes()
         elif symbol == key.O:
             status["overlay"] = not status["overlay"]
         elif symbol == key.ESCAPE:

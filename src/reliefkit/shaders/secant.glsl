@@ -3,13 +3,18 @@
 // bracket, t = t_b + (t_a − t_b)·f_b/(f_b − f_a), one fetch each, keeping the side that still
 // brackets the surface; it stops early once the ray-to-surface gap |Δh| = |f|/s is at most
 // `tolerance` (height units, 0.01 by default), which is what `converged` reports.
+// silhouettes: the search and the steps follow the bent ray; the search may miss.
 #include "include/march.glsl"
 
-RkHit rk_secant(RkRay ray, int n_min, int n_max, int layers, bool early_exit,
+RkHit rk_secant(RkRay ray, int n_min, int n_max, int layers, bool early_exit, bool silhouettes,
                 int secant_steps, float tolerance) {
     int n = rk_layer_count(ray.V.z, n_min, n_max, layers);
     int before = rk_fetches;
-    RkBracket b = rk_linear_search(ray, n, early_exit);
+    RkBracket b = silhouettes ? rk_bent_linear_search(ray, n, early_exit)
+                              : rk_linear_search(ray, n, early_exit);
+    if (b.k < 0) {
+        return rk_miss(b.t_below, rk_fetches - before);
+    }
     float t_a = b.t_above;
     float f_a = b.f_above;
     float t_b = b.t_below;
@@ -20,7 +25,8 @@ RkHit rk_secant(RkRay ray, int n_min, int n_max, int layers, bool early_exit,
     if (b.k > 0) {  // k == 0: the top sample is on the surface, nothing to refine
         for (int i = 0; i < secant_steps; ++i) {
             t = t_b + (t_a - t_b) * (f_b / (f_b - f_a));
-            float f = ray.s * rk_height(ray.p0 + t * ray.V.xy) - t * ray.V.z;
+            float f = ray.s * rk_height(ray.p0 + t * ray.V.xy)
+                      - (silhouettes ? rk_ray_height(ray, t) : t * ray.V.z);
             done = abs(f) <= tolerance_s;
             if (done) {
                 break;

@@ -68,3 +68,49 @@ RkBracket rk_linear_search(RkRay ray, int n, bool early_exit) {
     }
     return b;
 }
+
+// The same search on the bent ray of a curved surface (silhouettes; _march.bent_linear_search):
+// n + 1 layers t_k = t_lo + (n − k)·(t_max − t_lo)/n, k = 0 at t_max; the bottom sample is under
+// the surface by definition where the ray reaches the bottom; k = −1 (a miss) where it leaves
+// through the top with every sample above the surface (t_below = t_lo then).
+RkBracket rk_bent_linear_search(RkRay ray, int n, bool early_exit) {
+    float t_max = ray.t_max;
+    float t_lo = ray.t_lo;
+    float dt = (t_max - t_lo) / float(n);
+    RkBracket b;
+    b.k = -1;
+    b.t_below = t_lo;
+    b.f_below = 0.0;
+    b.t_above = t_max;
+    b.f_above = -1.0;
+    if (early_exit) {
+        for (int k = 0; k <= n; ++k) {
+            float t = k == 0 ? t_max : t_lo + dt * float(n - k);
+            float z = (k == n && ray.reaches_bottom) ? 0.0 : rk_ray_height(ray, t);
+            float f = ray.s * rk_height(ray.p0 + t * ray.V.xy) - z;
+            if (f >= 0.0) {
+                b.k = k;
+                b.t_below = t;
+                b.f_below = f;
+                break;
+            }
+            b.t_above = t;
+            b.f_above = f;
+        }
+    } else {
+        for (int k = n; k >= 0; --k) {
+            float t = k == 0 ? t_max : t_lo + dt * float(n - k);
+            float z = (k == n && ray.reaches_bottom) ? 0.0 : rk_ray_height(ray, t);
+            float f = ray.s * rk_height(ray.p0 + t * ray.V.xy) - z;
+            if (f >= 0.0) {
+                b.k = k;
+                b.t_below = t;
+                b.f_below = f;
+            } else if (b.k == k + 1) {
+                b.t_above = t;
+                b.f_above = f;
+            }
+        }
+    }
+    return b;
+}

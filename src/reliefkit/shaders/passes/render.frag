@@ -13,9 +13,10 @@
 #define RK_MAX_LIGHTS 8
 #endif
 
-uniform sampler2D rk_px_uv;        // RG uv_mesh, B covered
+uniform sampler2D rk_px_uv;        // RG uv_mesh, B covered, A the bend (curved surfaces)
 uniform sampler2D rk_px_view;      // RGB V
-uniform sampler2D rk_px_depth;     // R eye distance to the mesh point, G cos(ray, camera axis)
+uniform sampler2D rk_px_depth;     // R eye distance to the point the ray met, G cos(ray, camera
+                                   // axis), B world units per texture unit there
 uniform sampler2D rk_px_light;     // RGB L, light i of pixel (x, y) at (x, y + i·height)
 uniform sampler2D rk_px_radiance;  // RGB radiance, same layout
 uniform sampler2D rk_normal_map;
@@ -28,7 +29,7 @@ uniform bool u_geometric_normal;
 uniform bool u_bounded;
 uniform vec4 u_uv_bounds;          // u0, u1, v0, v1
 uniform vec3 u_background;
-uniform float u_world_per_uv;
+uniform float u_point_factor;      // that point is at t = u_point_factor·t_max on the ray
 uniform float u_near;
 uniform float u_far;
 uniform vec2 u_height_size;        // (W, H) of the height map, for its mip level
@@ -57,7 +58,7 @@ void main() {
         return;
     }
     vec3 V = rk_read(rk_px_view, pixel).xyz;
-    RkRay ray = rk_make_ray(uv_mesh, V, u_scale, u_ref_factor);
+    RkRay ray = rk_make_bent_ray(uv_mesh, V, u_scale, u_ref_factor, uv_in.w);
     RkHit hit = RK_TRACE(ray);
     float t = hit.t;
 #ifdef RK_FADE
@@ -68,8 +69,9 @@ void main() {
     t = mix(ray.t_ref, t, keep);
 #endif
     vec2 uv = ray.p0 + t * V.xy;
-    bool valid = !u_bounded || (uv.x >= u_uv_bounds.x && uv.x <= u_uv_bounds.y
-                                && uv.y >= u_uv_bounds.z && uv.y <= u_uv_bounds.w);
+    bool valid = !hit.missed && (!u_bounded || (uv.x >= u_uv_bounds.x && uv.x <= u_uv_bounds.y
+                                                && uv.y >= u_uv_bounds.z
+                                                && uv.y <= u_uv_bounds.w));
 
     vec3 N = vec3(0.0, 0.0, 1.0);
     if (!u_geometric_normal) {
@@ -104,9 +106,9 @@ void main() {
     }
     vec3 colour = albedo * total;
 
-    // the found point is (t − t_ref)·V texture units from the mesh point, toward the eye
-    vec2 eye = rk_read(rk_px_depth, pixel).xy;
-    float view_depth = (eye.x - (t - ray.t_ref) * u_world_per_uv) * eye.y;
+    // the found point is (t − t_point)·V texture units from the point the ray met, toward the eye
+    vec3 eye = rk_read(rk_px_depth, pixel).xyz;
+    float view_depth = (eye.x - (t - u_point_factor * ray.t_max) * eye.z) * eye.y;
     // a perspective projection's depth for this view depth, so relief composites with
     // rasterised geometry drawn with the same near and far planes
     float z_ndc = (u_far + u_near) / (u_far - u_near)
