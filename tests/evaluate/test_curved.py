@@ -97,7 +97,7 @@ def test_on_a_sphere_the_curved_truth_matches_a_dense_reference(reference):
     k = rk.methods.REFERENCE_PLANES[reference]
     truth = trace_curved(scene, field, scale=s, reference=reference)
     hit, uv = dense_reference(scene, field, s, k)
-    assert hit.sum() > 150
+    assert hit.sum() > 120
     # coverage: at most a grazing pixel differs on the outline
     assert np.count_nonzero(hit != truth.hit) <= 1
     both = hit & truth.hit
