@@ -35,8 +35,9 @@ CPU_ONLY: dict[str, str] = {}
 def method_uniforms(method_name: str, resolved: dict[str, Any]) -> dict[str, Any]:
     """``u_<param>`` uniform values for a method's resolved parameters."""
     method = registry.get(method_name)
-    return {f"u_{p.name}": (int(resolved[p.name]) if p.type is bool else resolved[p.name])
-            for p in method.params}
+    values = {p.name: resolved.get(p.name, p.default) for p in method.params}  # defaults fill in
+    return {f"u_{name}": (int(value) if isinstance(value, bool) else value)
+            for name, value in values.items()}
 
 
 def trace(
