@@ -20,7 +20,7 @@ from reliefkit.render import render
 from reliefkit.scene import Mesh, Scene, Sphere, generate_rays, make_scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scene"))
-from mesh_cases import sphere_mesh  # noqa: E402
+from mesh_cases import sphere_mesh
 
 
 def smooth(size=32, seed=0):
