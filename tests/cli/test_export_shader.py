@@ -56,7 +56,7 @@ def test_depth_map_export_reads_one_minus_depth(capsys):
 
 def test_defaults_wrapper_uses_registered_defaults(capsys):
     assert main(["export-shader", "--method", "iterative"]) == 0
-    assert "return rk_iterative(ray, 16, 0.0001);" in capsys.readouterr().out
+    assert "return rk_iterative(ray, 16, 0.0001, false);" in capsys.readouterr().out
 
 
 def test_unknown_target_is_exit_2(capsys):

@@ -237,8 +237,9 @@ def figure_png(comparison: Comparison) -> bytes:
         for ax in (top, bottom):
             ax.set_xticks([])
             ax.set_yticks([])
+    reference = "the curved ground truth" if comparison.silhouette else "exact"
     fig.colorbar(heat, ax=list(axes[:, -1]), fraction=0.05, pad=0.02, shrink=0.6,
-                 label=f"uv error vs exact (texels, clipped at {ERROR_LIMIT:g})")
+                 label=f"uv error vs {reference} (texels, clipped at {ERROR_LIMIT:g})")
     fig.suptitle(title(comparison), fontsize=10)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", metadata={"Software": None})
