@@ -9,7 +9,7 @@ from PIL import Image
 from reliefkit.cli import main
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scene"))
-from mesh_cases import quad, sphere_mesh, write_obj  # noqa: E402
+from mesh_cases import quad, sphere_mesh, write_obj
 
 TINY = ["--size", "32x24", "--texture-size", "32"]
 
