@@ -111,7 +111,9 @@ def trace(
     view_grid[:count, 3] = rays.bend_column()
 
     ctx = context()
-    prog = gl_context.program("passes/trace.frag", method, {"RK_LOD0": True})
+    prog = gl_context.program("passes/trace.frag", method,
+                              {"RK_LOD0": True,
+                               "RK_SILHOUETTES": bool(resolved.get("silhouettes", False))})
     textures, precompute = method_textures(spec, field, resolved, height_format)
     uv_tex = gl_context.float_texture(uv_grid.reshape(rows, cols, 2))
     view_tex = gl_context.float_texture(view_grid.reshape(rows, cols, 4))

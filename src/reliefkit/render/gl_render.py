@@ -129,6 +129,8 @@ class ScenePass:
             defines["RK_LOD0"] = True
         if fade_lod is not None:
             defines["RK_FADE"] = True
+        if silhouettes:  # the bent ray's code is compiled only where it is used
+            defines["RK_SILHOUETTES"] = True
         prog = gl_context.program("passes/render.frag", shader or method, defines,
                                   glue=trace_glue)
         textures, _ = method_textures(spec, field, resolved, height_format)

@@ -16,6 +16,9 @@ RkHit rk_iterative(RkRay ray, int max_iterations, float threshold, bool silhouet
     float vz = ray.V.z;
     vec2 P = ray.uv_mesh;
     float H = ray.ref_factor;
+    int steps = 0;
+    bool done = false;
+#ifdef RK_SILHOUETTES
     float lift = 0.0;
     float h_lo = 0.0;
     if (silhouettes) {
@@ -26,8 +29,6 @@ RkHit rk_iterative(RkRay ray, int max_iterations, float threshold, bool silhouet
             P = ray.uv_mesh + (h_lo - ray.ref_factor) * ray.t_max * ray.V.xy;
         }
     }
-    int steps = 0;
-    bool done = false;
     bool missed = false;
     for (int i = 0; i < max_iterations; ++i) {
         float height = H;
@@ -35,14 +36,14 @@ RkHit rk_iterative(RkRay ray, int max_iterations, float threshold, bool silhouet
             float tau = ray.t_max - ray.t_max * H;
             height = H + lift * (tau * tau);
         }
-        float d = rk_height(P) - height;  // formula (5): 1 fetch, 1 add
+        float d = rk_height(P) - height;
         steps += 1;
         if (abs(d) < threshold) {
             done = true;
             break;
         }
-        P += d * w;   // formula (4): 2 mul, 2 add
-        H += d * vz;  // formula (5): 1 mul, 1 add
+        P += d * w;
+        H += d * vz;
         if (silhouettes && H < h_lo) {
             if (!ray.reaches_bottom) {
                 missed = true;
@@ -52,10 +53,23 @@ RkHit rk_iterative(RkRay ray, int max_iterations, float threshold, bool silhouet
             P = ray.uv_mesh + (h_lo - ray.ref_factor) * ray.t_max * ray.V.xy;
         }
     }
-    // (5) keeps t·V.z = s·H, so t is recovered once at the end
     float t = clamp(ray.s * H / vz, h_lo * ray.t_max, ray.t_max);
     if (missed) {
         return rk_miss(t, steps);
     }
     return rk_hit(t, steps, done);
+#else
+    for (int i = 0; i < max_iterations; ++i) {
+        float d = rk_height(P) - H;  // formula (5): 1 fetch, 1 add
+        steps += 1;
+        if (abs(d) < threshold) {
+            done = true;
+            break;
+        }
+        P += d * w;   // formula (4): 2 mul, 2 add
+        H += d * vz;  // formula (5): 1 mul, 1 add
+    }
+    // (5) keeps t·V.z = s·H, so t is recovered once at the end
+    return rk_hit(clamp(ray.s * H / vz, 0.0, ray.t_max), steps, done);
+#endif
 }

@@ -8,6 +8,7 @@
 
 RkHit rk_parallax(RkRay ray, bool silhouettes) {
     float h = rk_height(ray.uv_mesh);
+#ifdef RK_SILHOUETTES
     if (silhouettes) {
         float depth = ray.s - ray.s * h;
         float disc = ray.V.z * ray.V.z - 4.0 * ray.bend * depth;
@@ -17,6 +18,7 @@ RkHit rk_parallax(RkRay ray, bool silhouettes) {
         float t = ray.t_max - 2.0 * depth / (ray.V.z + sqrt(disc));
         return rk_hit(clamp(t, ray.t_lo, ray.t_max), 1, true);
     }
+#endif
     float g = ray.s * h - ray.t_ref * ray.V.z;
     float t = ray.t_ref + g / ray.V.z;
     // inside [0, t_max] mathematically; the clamp only absorbs rounding at the ends

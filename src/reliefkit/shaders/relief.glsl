@@ -9,18 +9,26 @@ RkHit rk_relief(RkRay ray, int n_min, int n_max, int layers, bool early_exit, bo
                 int binary_steps) {
     int n = rk_layer_count(ray.V.z, n_min, n_max, layers);
     int before = rk_fetches;
+#ifdef RK_SILHOUETTES
     RkBracket b = silhouettes ? rk_bent_linear_search(ray, n, early_exit)
                               : rk_linear_search(ray, n, early_exit);
     if (b.k < 0) {
         return rk_miss(b.t_below, rk_fetches - before);
     }
+#else
+    RkBracket b = rk_linear_search(ray, n, early_exit);
+#endif
     float t_a = b.t_above;
     float t_b = b.t_below;
     if (b.k > 0) {  // k == 0: the top sample is on the surface, nothing to refine
         for (int i = 0; i < binary_steps; ++i) {
             float t = 0.5 * (t_a + t_b);
+#ifdef RK_SILHOUETTES
             float f = ray.s * rk_height(ray.p0 + t * ray.V.xy)
                       - (silhouettes ? rk_ray_height(ray, t) : t * ray.V.z);
+#else
+            float f = ray.s * rk_height(ray.p0 + t * ray.V.xy) - t * ray.V.z;
+#endif
             if (f >= 0.0) {
                 t_b = t;
             } else {

@@ -10,11 +10,15 @@ RkHit rk_secant(RkRay ray, int n_min, int n_max, int layers, bool early_exit, bo
                 int secant_steps, float tolerance) {
     int n = rk_layer_count(ray.V.z, n_min, n_max, layers);
     int before = rk_fetches;
+#ifdef RK_SILHOUETTES
     RkBracket b = silhouettes ? rk_bent_linear_search(ray, n, early_exit)
                               : rk_linear_search(ray, n, early_exit);
     if (b.k < 0) {
         return rk_miss(b.t_below, rk_fetches - before);
     }
+#else
+    RkBracket b = rk_linear_search(ray, n, early_exit);
+#endif
     float t_a = b.t_above;
     float f_a = b.f_above;
     float t_b = b.t_below;
@@ -25,8 +29,12 @@ RkHit rk_secant(RkRay ray, int n_min, int n_max, int layers, bool early_exit, bo
     if (b.k > 0) {  // k == 0: the top sample is on the surface, nothing to refine
         for (int i = 0; i < secant_steps; ++i) {
             t = t_b + (t_a - t_b) * (f_b / (f_b - f_a));
+#ifdef RK_SILHOUETTES
             float f = ray.s * rk_height(ray.p0 + t * ray.V.xy)
                       - (silhouettes ? rk_ray_height(ray, t) : t * ray.V.z);
+#else
+            float f = ray.s * rk_height(ray.p0 + t * ray.V.xy) - t * ray.V.z;
+#endif
             done = abs(f) <= tolerance_s;
             if (done) {
                 break;

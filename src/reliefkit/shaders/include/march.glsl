@@ -69,6 +69,7 @@ RkBracket rk_linear_search(RkRay ray, int n, bool early_exit) {
     return b;
 }
 
+#ifdef RK_SILHOUETTES
 // The same search on the bent ray of a curved surface (silhouettes; _march.bent_linear_search):
 // n + 1 layers t_k = t_lo + (n − k)·(t_max − t_lo)/n, k = 0 at t_max; the bottom sample is under
 // the surface by definition where the ray reaches the bottom; k = −1 (a miss) where it leaves
@@ -114,3 +115,4 @@ RkBracket rk_bent_linear_search(RkRay ray, int n, bool early_exit) {
     }
     return b;
 }
+#endif

@@ -7,6 +7,9 @@
 // Silhouettes (reliefkit.methods._silhouette): on a curved surface the ray enters the volume at
 //   t_max and its height above the bent reference surface is z(t) = t·V.z + bend·(t_max − t)²;
 //   it leaves the volume at t_lo (through the bottom where reaches_bottom, else the top).
+//   The code for it is compiled only with RK_SILHOUETTES defined (a method run with
+//   silhouettes = true), so a method's default shader, its op count and an exported shader are
+//   the published method's alone.
 struct RkRay {
     vec2 uv_mesh;     // mesh texture coordinate (p0 with the bottom reference plane)
     vec3 V;           // unit, toward the eye
@@ -43,6 +46,7 @@ RkRay rk_make_ray(vec2 uv_mesh, vec3 V, float s, float ref_factor) {
     return ray;
 }
 
+#ifdef RK_SILHOUETTES
 // The ray with the bend of a curved reference surface, and where it leaves the volume:
 // D = V.z² − 4·q·s >= 0 reaches the bottom at τ = 2s/(V.z + √D), else the top at τ = V.z/q.
 RkRay rk_make_bent_ray(vec2 uv_mesh, vec3 V, float s, float ref_factor, float bend) {
@@ -60,6 +64,7 @@ float rk_ray_height(RkRay ray, float t) {
     float tau = ray.t_max - t;
     return t * ray.V.z + ray.bend * (tau * tau);
 }
+#endif
 
 RkHit rk_hit(float t, int iterations, bool converged) {
     RkHit hit;
@@ -70,9 +75,11 @@ RkHit rk_hit(float t, int iterations, bool converged) {
     return hit;
 }
 
+#ifdef RK_SILHOUETTES
 // A ray that left the relief volume without meeting the surface (t: where it left).
 RkHit rk_miss(float t, int iterations) {
     RkHit hit = rk_hit(t, iterations, false);
     hit.missed = true;
     return hit;
 }
+#endif

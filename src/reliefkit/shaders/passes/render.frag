@@ -58,7 +58,11 @@ void main() {
         return;
     }
     vec3 V = rk_read(rk_px_view, pixel).xyz;
+#ifdef RK_SILHOUETTES
     RkRay ray = rk_make_bent_ray(uv_mesh, V, u_scale, u_ref_factor, uv_in.w);
+#else
+    RkRay ray = rk_make_ray(uv_mesh, V, u_scale, u_ref_factor);
+#endif
     RkHit hit = RK_TRACE(ray);
     float t = hit.t;
 #ifdef RK_FADE

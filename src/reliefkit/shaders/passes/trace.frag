@@ -12,7 +12,11 @@ void main() {
     ivec2 pixel = ivec2(gl_FragCoord.xy);
     vec2 uv_mesh = texelFetch(rk_rays_uv, pixel, 0).xy;
     vec4 view = texelFetch(rk_rays_view, pixel, 0);
+#ifdef RK_SILHOUETTES
     RkRay ray = rk_make_bent_ray(uv_mesh, view.xyz, u_scale, u_ref_factor, view.w);
+#else
+    RkRay ray = rk_make_ray(uv_mesh, view.xyz, u_scale, u_ref_factor);
+#endif
     RkHit hit = RK_TRACE(ray);
     float state = hit.missed ? -1.0 : (hit.converged ? 1.0 : 0.0);
     out_hit = vec4(hit.t, float(rk_fetches), float(hit.iterations), state);
