@@ -308,9 +308,10 @@ def _trace_mesh(surface: Mesh, field, origin, directions, s, k, texel_fraction, 
 # ---------------------------------------------------------------- measuring renders against it
 
 def outline(mask: np.ndarray) -> np.ndarray:
-    """Pixels of ``mask`` with a 4-neighbour outside it (the image border counts as outside)."""
+    """Pixels of ``mask`` with a 4-neighbour outside it (the image's border is not an outline:
+    beyond it the object goes on)."""
     inner = ndimage.binary_erosion(mask, structure=ndimage.generate_binary_structure(2, 1),
-                                   border_value=0)
+                                   border_value=1)
     return mask & ~inner
 
 

@@ -103,7 +103,8 @@ def make_scene(
         the cylinder, and the centre of the others.
     distance : float, optional
         Eye to target (default 1.6 for the plane, 2.2 for the cylinder and the sphere, 3.2 for
-        the torus, 2.2 times a mesh's bounding radius).
+        the torus: 4 times its outer radius, 4.4 times a mesh's bounding radius; the sphere,
+        the torus and a mesh then fit in the image).
     fov : float
         Vertical field of view, degrees.
     tiling : float, optional
@@ -133,10 +134,10 @@ def make_scene(
     elif isinstance(surface, Sphere):
         default_distance = 4.4 * surface.radius
     elif isinstance(surface, Torus):
-        default_distance = 2.0 * surface.bounding_radius
+        default_distance = 4.0 * surface.bounding_radius
     else:
         target = tuple(surface.center)
-        default_distance = 2.2 * surface.bounding_radius
+        default_distance = 4.4 * surface.bounding_radius
     if distance is None:
         distance = default_distance
     camera = Camera.orbit(view, azimuth, distance, target=target, fov=fov, width=width,
