@@ -31,6 +31,7 @@ LABELS: dict[str, str] = {
     "pom": "pom — parallax occlusion mapping",
     "iterative_robust": "iterative_robust — reliefkit",
     "exact": "exact — the reference",
+    "curved_truth": "curved ground truth — traced in 3-D",
 }
 #: error heat maps saturate here (texels)
 ERROR_LIMIT = 4.0
@@ -48,8 +49,17 @@ def label(method: str) -> str:
 
 
 def caption(row: dict[str, Any]) -> str:
-    return (f"mean error {row['mean_error']:.3f} texels\n"
+    text = (f"mean error {row['mean_error']:.3f} texels\n"
             f"{100 * row['share_over_1']:.2f}% > 1 texel · {row['mean_fetches']:.1f} fetches")
+    if np.isfinite(row.get("silhouette_error", float("nan"))):
+        text += f"\nsilhouette error {100 * row['silhouette_error']:.1f}% of the outline"
+    return text
+
+
+def reference_name(comparison: Comparison) -> str:
+    """What the errors are measured against: ``exact``, or on a curved surface the curved
+    ground truth."""
+    return "the curved ground truth" if comparison.silhouette else "exact"
 
 
 def title(comparison: Comparison) -> str:
@@ -69,10 +79,10 @@ class Layout:
     text_lines: int
 
 
-def layout(count: int, image_width: int, image_height: int) -> Layout:
-    """The pixel layout of a grid of ``count`` methods with panels of the image's size."""
+def layout(count: int, image_width: int, image_height: int, text_lines: int = 3) -> Layout:
+    """The pixel layout of a grid of ``count`` methods with panels of the image's size and
+    ``text_lines`` lines of title or caption above each."""
     column = max(image_width, MIN_COLUMN)
-    text_lines = 3
     band = text_lines * LINE + 4
     width = MARGIN + count * column + (count - 1) * GAP + COLOURBAR + MARGIN
     height = TITLE_BAND + 2 * (band + image_height) + GAP + MARGIN
@@ -95,12 +105,14 @@ def _wrap(text: str, column: int, lines: int) -> str:
 
 def error_rgb(error: np.ndarray, covered: np.ndarray) -> np.ndarray:
     """The error heat map as sRGB uint8 (magma, clipped at :data:`ERROR_LIMIT`; grey where the
-    surface is not covered)."""
+    surface is not covered or the error is unknown: on a curved surface, where the method or
+    the truth shows nothing)."""
     from matplotlib import colormaps
 
-    shown = np.where(covered, np.nan_to_num(error, nan=0.0), 0.0)
+    known = covered & np.isfinite(error)
+    shown = np.where(known, error, 0.0)
     rgb = colormaps["magma"](np.clip(shown / ERROR_LIMIT, 0.0, 1.0))[..., :3]
-    rgb[~covered] = 0.85
+    rgb[~known] = 0.85
     return np.rint(rgb * 255).astype(np.uint8)
 
 
@@ -115,7 +127,10 @@ def figure_png(comparison: Comparison) -> bytes:
 
     results = comparison.results
     height, width = results[0].image.shape[:2]
-    grid = layout(len(results), width, height)
+    rows = comparison.rows()
+    texts = [label(r.method) for r in results] + [caption(row) for row in rows]
+    lines = max(len(_wrap(t, max(width, MIN_COLUMN), 99).split("\n")) for t in texts)
+    grid = layout(len(results), width, height, text_lines=max(3, lines))
     fig = Figure(figsize=(grid.width / DPI, grid.height / DPI), dpi=DPI)
     FigureCanvasAgg(fig)
 
@@ -131,7 +146,7 @@ def figure_png(comparison: Comparison) -> bytes:
                  _wrap(text, grid.column, grid.text_lines), ha="center", va="bottom",
                  fontsize=8, linespacing=1.1, **style)
 
-    for result, row, render_box, error_box in zip(results, comparison.rows(), grid.renders,
+    for result, row, render_box, error_box in zip(results, rows, grid.renders,
                                                   grid.errors, strict=True):
         place(render_box, quantize(result.image, 8))
         text_above(render_box, label(result.method))
@@ -145,7 +160,8 @@ def figure_png(comparison: Comparison) -> bytes:
                         (last_top + rows - first_top) / grid.height))
     mappable = ScalarMappable(Normalize(0.0, ERROR_LIMIT), colormaps["magma"])
     bar = fig.colorbar(mappable, cax=cax)
-    bar.set_label(f"uv error vs exact (texels, clipped at {ERROR_LIMIT:g})", fontsize=8)
+    bar.set_label(f"uv error vs {reference_name(comparison)} (texels, clipped at "
+                  f"{ERROR_LIMIT:g})", fontsize=8)
     bar.ax.tick_params(labelsize=7)
     fig.text(0.5, 1.0 - 8 / grid.height, title(comparison), ha="center", va="top",
              fontsize=10)
@@ -158,9 +174,10 @@ def _data_uri(png: bytes) -> str:
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
-def introduction(methods: list[str]) -> str:
+def introduction(methods: list[str], *, curved: bool = False) -> str:
     """The page's text about what it shows: the methods compared, as the registry describes
-    them, and the paper's Figure 5 only where its two methods are among them."""
+    them, and the paper's Figure 5 only where its two methods are among them; ``curved``: the
+    errors are against the curved ground truth (shown last, as ``curved_truth``)."""
     shown = set(methods)
     parts = []
     if {"iterative", "offset_limiting"} <= shown:
@@ -169,13 +186,24 @@ def introduction(methods: list[str]) -> str:
                      "methods below.</p>")
     items = []
     for name in methods:
+        if name == "curved_truth":
+            items.append("<li><b>curved_truth</b>: the eye ray against the displaced surface "
+                         "(the base surface moved along its normal by s·h), traced in 3-D "
+                         "independently of the tangent-space approximation</li>")
+            continue
         method = registry.get(name)
         reference = "" if method.reference in ("", "—") else f" ({html.escape(method.reference)})"
         items.append(f"<li><b>{html.escape(name)}</b>: {html.escape(method.summary)}"
                      f"{reference}</li>")
     parts.append(f"<ul>{''.join(items)}</ul>")
-    truth = ("the exact reference, shown as its own panel" if "exact" in shown
-             else "the exact reference (traced, not shown)")
+    if curved:
+        truth = ("the curved ground truth, where both cover the pixel; the silhouette error "
+                 "counts the pixels wrongly covered or uncovered as a share of the true "
+                 "outline's length")
+    elif "exact" in shown:
+        truth = "the exact reference, shown as its own panel"
+    else:
+        truth = "the exact reference (traced, not shown)"
     parts.append("<p>Error is the distance of each pixel's found texture coordinate from that "
                  f"of {truth}, in texels of the height map; fetches are height reads per pixel. "
                  "Precomputation (a method's cone map or pyramid, once per map) and the first "
@@ -190,12 +218,18 @@ def _seconds(value: float) -> str:
 def page_html(comparison: Comparison, grid_png: bytes) -> str:
     """A small self-contained HTML page: the grid, one render per method, and the table."""
     rows = comparison.rows()
+    curved = bool(comparison.silhouette)
+
+    def silhouette(r: dict[str, Any]) -> str:
+        return f"<td>{100 * r['silhouette_error']:.1f}%</td>" if curved else ""
+
     cells = "".join(
         f"<tr><td>{html.escape(r['method'])}</td><td>{r['mean_error']:.3f}</td>"
         f"<td>{r['p95_error']:.3f}</td><td>{100 * r['share_over_1']:.2f}%</td>"
         f"<td>{r['mean_fetches']:.2f}</td><td>{r['p95_fetches']:.0f}</td>"
         f"<td>{100 * r['converged_share']:.1f}%</td><td>{_seconds(r['precompute_s'])}</td>"
-        f"<td>{_seconds(r['compile_s'])}</td><td>{_seconds(r['seconds'])}</td></tr>"
+        f"<td>{_seconds(r['compile_s'])}</td><td>{_seconds(r['seconds'])}</td>"
+        f"{silhouette(r)}</tr>"
         for r in rows)
     figures = "".join(
         f'<figure><img src="{_data_uri(encode_png(quantize(r.image, 8)))}" '
@@ -204,7 +238,8 @@ def page_html(comparison: Comparison, grid_png: bytes) -> str:
         for r, row in zip(comparison.results, rows, strict=True))
     notes = "".join(f"<p class=note>{html.escape(n)}</p>" for n in comparison.notes)
     heading = html.escape(title(comparison))
-    intro = introduction([r.method for r in comparison.results])
+    intro = introduction([r.method for r in comparison.results], curved=curved)
+    silhouette_head = "<th>silhouette error</th>" if curved else ""
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>reliefkit compare — {heading}</title>
 <style>
@@ -222,7 +257,7 @@ img.grid {{ max-width: 100%; }}
 {notes}
 <table><tr><th>method</th><th>mean error (texels)</th><th>p95 error</th><th>&gt; 1 texel</th>
 <th>mean fetches</th><th>p95 fetches</th><th>converged</th><th>precompute (s)</th>
-<th>compile (s)</th><th>trace (s)</th></tr>
+<th>compile (s)</th><th>trace (s)</th>{silhouette_head}</tr>
 {cells}</table>
 <img class="grid" src="{_data_uri(grid_png)}" alt="comparison grid">
 <div>{figures}</div>

@@ -37,8 +37,9 @@ CPU_ONLY: dict[str, str] = {}
 def method_uniforms(method_name: str, resolved: dict[str, Any]) -> dict[str, Any]:
     """``u_<param>`` uniform values for a method's resolved parameters."""
     method = registry.get(method_name)
-    return {f"u_{p.name}": (int(resolved[p.name]) if p.type is bool else resolved[p.name])
-            for p in method.params}
+    values = {p.name: resolved.get(p.name, p.default) for p in method.params}  # defaults fill in
+    return {f"u_{name}": (int(value) if isinstance(value, bool) else value)
+            for name, value in values.items()}
 
 
 def trace(
@@ -49,6 +50,7 @@ def trace(
     *,
     scale: float = 0.1,
     reference: str = "bottom",
+    bend: npt.ArrayLike | None = None,
     height_format: str = "r32f",
     maps: Sequence[TextureMap] | None = None,
     **params: Any,
@@ -69,6 +71,9 @@ def trace(
         Relief depth ``s`` in texture units.
     reference : {"bottom", "top", "middle"}
         Where the polygon sits in the relief volume (DESIGN §2).
+    bend : (...) array_like, optional
+        Per-ray bend of a curved surface, for methods run with ``silhouettes`` (as for
+        :func:`reliefkit.trace`).
     height_format : {"r32f", "r16", "r8"}
         The height texture's format.
     maps : sequence of TextureMap, optional
@@ -100,21 +105,24 @@ def trace(
     if not isinstance(field, HeightField):
         raise ValueError(f"field must be a reliefkit.HeightField, got {type(field).__name__}")
     resolved = spec.resolve(params)
-    rays = make_rays(uv, view, scale, reference)
+    rays = make_rays(uv, view, scale, reference, bend)
     count = rays.uv_mesh.shape[0]
     rows, cols = grid_shape(count)
     padded = rows * cols
     uv_grid = np.zeros((padded, 2), dtype=np.float32)
     uv_grid[:count] = rays.uv_mesh
-    view_grid = np.zeros((padded, 3), dtype=np.float32)
+    view_grid = np.zeros((padded, 4), dtype=np.float32)
     view_grid[:, 2] = 1.0  # padding rays look straight down
-    view_grid[:count] = rays.view
+    view_grid[:count, :3] = rays.view
+    view_grid[:count, 3] = rays.bend_column()
 
     ctx = context()
-    prog = gl_context.program("passes/trace.frag", method, {"RK_LOD0": True})
+    prog = gl_context.program("passes/trace.frag", method,
+                              {"RK_LOD0": True,
+                               "RK_SILHOUETTES": bool(resolved.get("silhouettes", False))})
     textures, precompute = method_textures(spec, field, resolved, height_format, maps)
     uv_tex = gl_context.float_texture(uv_grid.reshape(rows, cols, 2))
-    view_tex = gl_context.float_texture(view_grid.reshape(rows, cols, 3))
+    view_tex = gl_context.float_texture(view_grid.reshape(rows, cols, 4))
     target = ctx.texture((cols, rows), 4, dtype="f4")
     fbo = ctx.framebuffer(color_attachments=[target])
     vao = ctx.vertex_array(prog, [])
@@ -143,7 +151,7 @@ def trace(
         fetches=fetches,
         iterations=np.rint(out[:, 2]).astype(np.int32),
         converged=out[:, 3] > 0.5,
-        valid=np.ones(count, dtype=bool),
+        valid=out[:, 3] > -0.5,
         method=method,
         precompute=precompute,
     )
