@@ -57,7 +57,12 @@ def test_export_to_a_file_compiles(target, tmp_path, capsys):
 def test_standard_output_by_default(capsys):
     assert main(["export-shader", "--method", "iterative"]) == 0
     out = capsys.readouterr().out
-    assert "return rk_iterative(ray, 16, 0.0001);" in out  # the registered defaults
+    # the registered defaults, in the registry's order; the silhouettes option (off) is a
+    # trailing bool where the method has it
+    names = [p.name for p in rk.get("iterative").params]
+    assert names[:2] == ["max_iterations", "threshold"] and set(names[2:]) <= {"silhouettes"}
+    tail = ", false" if "silhouettes" in names else ""
+    assert f"return rk_iterative(ray, 16, 0.0001{tail});" in out
     assert out.startswith("// reliefkit ") and "\n#version" not in out
 
 
@@ -106,7 +111,7 @@ def test_output_in_a_missing_folder_is_one_line_naming_no_temporary_file(tmp_pat
     assert _exit_code(["export-shader", "--method", "pom", "--target", "hlsl",
                        "-o", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err == (f"reliefkit: error: cannot write {out}: the folder {out.parent} does not "
+    assert err == (f"reliefkit: error: cannot write {out}: folder {str(out.parent)!r} does not "
                    "exist\n")
     assert not (tmp_path / "missing").exists()
 

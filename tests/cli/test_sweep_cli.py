@@ -7,6 +7,7 @@ import sys
 
 import pytest
 
+import reliefkit as rk
 from reliefkit.cli import main
 
 
@@ -149,7 +150,11 @@ def test_sweep_progress_is_on_stderr_and_off_without_a_terminal(tmp_path):
         lines = done.stdout.splitlines()  # the summary alone: no bar on stdout
         assert len(lines) == 1 and lines[0].startswith("1 cells measured"), done.stdout
         if extra:  # asked for, without a terminal: a plain line per cell on stderr
-            assert done.stderr.startswith("sweep: 1/1 parallax[] sine θ=60"), done.stderr
+            # the cell's label lists the method's resolved parameters, as registered
+            defaults = sorted(rk.get("parallax").defaults().items())
+            settings = " ".join(f"{k}={v}" for k, v in defaults)
+            assert done.stderr.startswith(f"sweep: 1/1 parallax[{settings}] sine θ=60"), \
+                done.stderr
         else:
             assert done.stderr == ""
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -16,6 +18,7 @@ from ..scene import (
     generate_rays,
     make_scene,
 )
+from ..scene.mesh_io import SUFFIXES as MESH_SUFFIXES
 from ..scene.scene import Scene
 from ..shading import SHADOW_MODES
 from . import CLIError, say
@@ -76,14 +79,17 @@ def add_scene_options(parser: argparse.ArgumentParser, *, size: str = "320x240",
                        help=f"view azimuth φ (default {DEFAULT_AZIMUTH:g})")
     group.add_argument("--size", default=size, metavar="WxH",
                        help=f"image resolution, WxH or N (default {size})")
-    group.add_argument("--surface", choices=SURFACES, default="plane",
-                       help="what the relief is mapped onto (default plane)")
+    group.add_argument("--surface", default="plane", metavar="NAME|FILE",
+                       help=f"what the relief is mapped onto: {', '.join(SURFACES)}, or a mesh "
+                       "file with texture coordinates (.obj, .gltf, .glb) (default plane)")
     group.add_argument("--tiling", type=float, default=None,
-                       help="texture repeats across the plane (4) or around the cylinder (2)")
+                       help="texture repeats across the plane (4), around the cylinder (2), the "
+                       "sphere's equator (4) or the torus (8)")
     group.add_argument("--borders", action="store_true",
-                       help="cut hits that leave the surface (silhouettes) instead of tiling")
+                       help="cut hits that leave the plane or cylinder instead of tiling")
     group.add_argument("--distance", type=float, default=None,
-                       help="eye distance from the target (default 1.6 plane, 2.2 cylinder)")
+                       help="eye distance from the target (default 1.6 plane, 2.2 cylinder and "
+                       "sphere, 3.2 torus)")
     group.add_argument("--fov", type=float, default=40.0,
                        help="vertical field of view in degrees (default 40)")
     group.add_argument("--lights", nargs="+", default=None, metavar="SPEC",
@@ -102,11 +108,39 @@ def add_scene_options(parser: argparse.ArgumentParser, *, size: str = "320x240",
                        "and statistics are the centre ray's")
 
 
+def surface_from_args(args: argparse.Namespace):
+    """The built-in surface named by ``--surface``, or the mesh file it names (loaded once; its
+    warnings printed as ``reliefkit: warning: ...`` lines on stderr)."""
+    spec = args.surface
+    if spec in SURFACES:
+        return spec
+    cached = getattr(args, "_surface_mesh", None)
+    if cached is not None:
+        return cached
+    path = Path(spec)
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise CLIError(f"surface {spec!r} is neither a built-in ({', '.join(SURFACES)}) nor a "
+                       f"mesh file ({', '.join(MESH_SUFFIXES)})")
+    from ..scene import MeshWarning, load_mesh
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MeshWarning)
+        try:
+            mesh = load_mesh(path)
+        except (ValueError, OSError) as error:
+            raise CLIError(f"cannot load mesh {spec!r}: {error}") from None
+    for item in caught:
+        if issubclass(item.category, MeshWarning):
+            say("warning", str(item.message))
+    args._surface_mesh = mesh
+    return mesh
+
+
 def scene_from_args(args: argparse.Namespace, view: float | None = None) -> Scene:
     width, height = parse_size(args.size)
     lights = None if args.lights is None else tuple(parse_light(s) for s in args.lights)
     scene = make_scene(args.view if view is None else view, args.azimuth, width=width,
-                       height=height, surface=args.surface, distance=args.distance,
+                       height=height, surface=surface_from_args(args), distance=args.distance,
                        fov=args.fov, tiling=args.tiling, borders=args.borders, lights=lights)
     if lights is not None:
         for spec, dark in zip(args.lights, unlit_lights(scene), strict=True):

@@ -6,11 +6,18 @@ The paper's Figure 5 sets (a) its iterative method beside (b) traditional parall
 the exact reference, each with a heat map of its texture-coordinate error in texels and a
 caption (mean error, share of pixels more than 1 texel off, mean fetches). The output is one PNG
 grid, panels at the image size, and a small self-contained HTML page beside it.
+
+On a curved surface (``--surface sphere``, ``torus``, ``cylinder`` or a mesh file) the reference
+is the curved ground truth (``reliefkit.evaluate.curved``: the eye ray against the displaced
+surface in 3-D), shown last; every method, ``exact`` included, is measured against it, and the
+captions add the silhouette error (pixels wrongly covered or uncovered, as a share of the true
+outline's length).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -45,6 +52,7 @@ EXAMPLE = """examples:
   reliefkit compare --material bricks --view 75 -o compare.png
   reliefkit compare --view 80 --methods parallax,iterative,exact --size 640x480 -o fig5.png
   reliefkit compare --backend gl --material gravel_photo
+  reliefkit compare --surface sphere --reference-plane top --silhouettes true -o sphere.png
 Without -o the grid goes to ./compare-MATERIAL-VIEW.png and the page beside it (.html)."""
 
 
@@ -60,6 +68,8 @@ class Comparison:
     azimuth: float
     results: list[RenderResult] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    #: per method, on a curved surface: the silhouette error against the curved ground truth
+    silhouette: dict[str, float] = field(default_factory=dict)
 
     def rows(self) -> list[dict[str, Any]]:
         """One summary row per method (what the table, the captions and the page show)."""
@@ -79,6 +89,7 @@ class Comparison:
                 "precompute_s": seconds.get("precompute", float("nan")),
                 "compile_s": seconds.get("compile", float("nan")),
                 "seconds": seconds.get("trace", float("nan")),
+                "silhouette_error": self.silhouette.get(result.method, float("nan")),
             })
         return rows
 
@@ -111,6 +122,11 @@ def run_comparison(
     available = [m for m in methods if m in registry.names()]
     notes = [f"method {m!r} is not registered in this build of reliefkit; skipped"
              for m in methods if m not in registry.names()]
+    if scene.surface.curved:
+        return _curved_comparison(scene, material, available, notes, view=view, azimuth=azimuth,
+                                  scale=scale, reference=reference, shadows=shadows,
+                                  params=params, samples=samples, backend=backend,
+                                  advance=advance, before=before)
     if before is not None:
         before("exact")
     truth = render(scene, material, "exact", scale=scale, reference=reference, shadows=shadows,
@@ -137,6 +153,51 @@ def run_comparison(
     return comparison
 
 
+def _curved_comparison(scene: Scene, material, methods: Sequence[str], notes: list[str], *,
+                       view: float, azimuth: float, scale: float | None, reference: str,
+                       shadows: str | None, params: dict[str, dict[str, Any]], samples: int,
+                       backend: str, advance: Callable[[str], None] | None,
+                       before: Callable[[str], None] | None) -> Comparison:
+    """The comparison on a curved surface: every method (on ``backend``) against the curved
+    ground truth (traced on the CPU)."""
+    from ..evaluate.curved import render_curved_truth, silhouette_error
+    from ..render import _downsample
+
+    if samples > 1:
+        big = dataclasses.replace(scene, camera=dataclasses.replace(
+            scene.camera, width=scene.camera.width * samples,
+            height=scene.camera.height * samples))
+        truth = _downsample(render_curved_truth(big, material, scale=scale, reference=reference,
+                                                shadows=shadows), samples)
+    else:
+        truth = render_curved_truth(scene, material, scale=scale, reference=reference,
+                                    shadows=shadows)
+    field_ = truth_field(material)
+    comparison = Comparison(scene=scene, material=truth.material, scale=truth.scale,
+                            reference=reference, view=view, azimuth=azimuth, notes=notes)
+    wanted = any(p.get("silhouettes") for p in params.values())
+    for name in methods:
+        own = registry.get(name).resolve(params.get(name, {}))
+        if wanted and "silhouettes" not in own:
+            notes.append(f"{name} does not support silhouettes yet; drawn without")
+        if before is not None:
+            before(name)
+        result = render(scene, material, name, backend=backend, scale=scale,
+                        reference=reference, shadows=shadows, samples=samples,
+                        **params.get(name, {}))
+        both = result.mask & truth.mask
+        error = np.full(result.t.shape, np.nan)
+        error[both] = field_.distance_texels(result.uv[both], truth.uv[both])
+        result.error = error
+        comparison.silhouette[name] = silhouette_error(result.mask, truth.mask)
+        comparison.results.append(result)
+        if advance is not None:
+            advance(name)
+    comparison.silhouette["curved_truth"] = 0.0
+    comparison.results.append(truth)
+    return comparison
+
+
 def truth_field(material):
     from ..render.cpu import as_material
     return as_material(material).height
@@ -146,23 +207,31 @@ def summary_table(rows: Sequence[dict[str, Any]], *, title_text: str) -> Table:
     """The summary: accuracy, cost, and the times — precomputation, first-call compilation
     and the trace — each in its own column."""
     table = Table(title=title_text, box=box.SIMPLE_HEAD)
-    for column in ("θ", "method", "mean err (tx)", "p95 err", "> 1 tx", "fetches", "p95 f",
-                   "converged", "precomp s", "compile s", "trace s"):
+    curved = any(np.isfinite(r.get("silhouette_error", float("nan"))) for r in rows)
+    columns = ["θ", "method", "mean err (tx)", "p95 err", "> 1 tx", "fetches", "p95 f",
+               "converged", "precomp s", "compile s", "trace s"]
+    if curved:
+        columns.append("silhouette err")
+    for column in columns:
         table.add_column(column, justify="left" if column == "method" else "right",
                          no_wrap=True)
     for r in rows:
-        table.add_row(f"{r['view']:g}°", r["method"], f"{r['mean_error']:.3f}",
-                      f"{r['p95_error']:.3f}", f"{100 * r['share_over_1']:.2f}%",
-                      f"{r['mean_fetches']:.2f}", f"{r['p95_fetches']:.0f}",
-                      f"{100 * r['converged_share']:.1f}%", f"{r['precompute_s']:.2f}",
-                      f"{r['compile_s']:.2f}", f"{r['seconds']:.2f}")
+        cells = [f"{r['view']:g}°", r["method"], f"{r['mean_error']:.3f}",
+                 f"{r['p95_error']:.3f}", f"{100 * r['share_over_1']:.2f}%",
+                 f"{r['mean_fetches']:.2f}", f"{r['p95_fetches']:.0f}",
+                 f"{100 * r['converged_share']:.1f}%", f"{r['precompute_s']:.2f}",
+                 f"{r['compile_s']:.2f}", f"{r['seconds']:.2f}"]
+        if curved:
+            cells.append(f"{100 * r['silhouette_error']:.1f}%")
+        table.add_row(*cells)
     return table
 
 
 def table_console() -> Console:
-    """stdout; a pipe or file gets 132 columns so the table is not folded at 80."""
+    """stdout; a pipe or file gets 150 columns so the table — with its silhouette column on a
+    curved surface — is not folded at 80."""
     console = Console()
-    return console if console.is_terminal else Console(width=132)
+    return console if console.is_terminal else Console(width=150)
 
 
 def write_comparison(comparison: Comparison, png_path: Path, html_path: Path) -> None:
@@ -211,7 +280,8 @@ def add_compare_options(parser: argparse.ArgumentParser) -> None:
                         help=f"methods to compare (default {','.join(DEFAULT_METHODS)})")
     parser.add_argument("--backend", choices=tuple(BACKENDS), default="cpu",
                         help="renderer of the methods (default cpu, the reference); the errors "
-                        "are always against exact on the CPU")
+                        "are always against exact (on a curved surface, the curved ground "
+                        "truth) on the CPU")
     add_material_options(parser)
 
 

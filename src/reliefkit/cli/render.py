@@ -22,18 +22,20 @@ EXAMPLE = """examples:
   reliefkit render --material rock_height.png --albedo rock_color.jpg --method pom \\
       --layers 64 --shadows soft -o pom.exr
   reliefkit render --method iterative --max-iterations 32 --reference-plane top --error -o i.png
+  reliefkit render --surface sphere --method pom --silhouettes true --reference-plane top -o s.png
+  reliefkit render --surface model.glb --method relief --silhouettes true -o model.png
 Without -o the image goes to ./render-MATERIAL-METHOD-VIEW.png (render-bricks-iterative-60.png)."""
-
 
 
 def add_parser(sub) -> None:
     parser = sub.add_parser(
         "render",
         help="render a material with one displacement method",
-        description="Render a relief material on a plane or a cylinder with one displacement "
-        "method, lit by the paper's Blinn model; write a PNG or JPEG (sRGB), an OpenEXR or "
-        ".npy (linear float32) image and optionally its AOVs (uv, depth, fetches, iterations, "
-        "converged, ...) as .npy files.",
+        description="Render a relief material on a plane, a cylinder, a sphere, a torus or a mesh "
+        "file with one displacement method, lit by the paper's Blinn model; write a PNG or JPEG "
+        "(sRGB), an OpenEXR or .npy (linear float32) image and optionally its AOVs (uv, depth, "
+        "fetches, iterations, converged, ...) as .npy files. On a curved surface --error "
+        "measures against the curved ground truth, traced in 3-D.",
         epilog=EXAMPLE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
