@@ -6,9 +6,10 @@ vector from θ and the azimuth φ = 30° (DESIGN §2); bricks, sine bumps and fB
 every method at its defaults — the local methods from both reference planes, bottom and top —
 it measures the uv error in texels against ``exact`` (mean, p95, share of rays more than 1 texel
 off), height fetches (mean, p95, max, mean of 8×4-block maxima) and wall time (median of a few
-runs). Then an error-vs-fetches sweep with fixed layer/iteration counts, the DESIGN §4 target
-for ``iterative_robust`` read off that sweep, and the issue's two speed targets (pom overhead
-over bare bilinear sampling; ``exact`` at 80°).
+runs). Then an error-vs-fetches sweep with fixed layer/iteration counts, and the issue's two
+speed targets (pom overhead over bare bilinear sampling; ``exact`` at 80°). DESIGN §4's target
+for ``iterative_robust`` (cost per warp on rays one texel apart, each peer's cheapest count by
+bisection) is ``benchmarks/bench_target.py``.
 
 Run ``python benchmarks/bench_methods.py`` (``--quick`` for a smoke run, ``--help`` for the
 options). Results go to ``benchmarks/results/`` as CSV and JSON, each written atomically.
@@ -54,12 +55,10 @@ SWEEP_PARAM = {
     "relief": "layers",
     "secant": "layers",
     "cone": "cone_steps",
+    "qdm": "max_iterations",
+    "maxmip": "max_iterations",
     "iterative_robust": "max_steps",
 }
-#: the peers that DESIGN §4's target compares iterative_robust against
-TARGET_PEERS = ("pom", "relief", "secant", "cone")
-TARGET_SHARE = 0.01
-TARGET_RATIO = 0.5
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
@@ -216,38 +215,6 @@ def run_sweep(scene: Scene, triples, counts, progress, task) -> list[dict[str, A
     return rows
 
 
-def robust_target(main_rows, sweep_rows) -> list[dict[str, Any]]:
-    """DESIGN §4's one target for iterative_robust, per (material, scale, angle) swept."""
-    rows = []
-    configs = sorted({(r["material"], r["scale"], r["theta"]) for r in sweep_rows})
-    for material, scale, theta in configs:
-        def at(r, m=material, s=scale, t=theta):
-            return r["material"] == m and r["scale"] == s and r["theta"] == t
-        robust = [r for r in main_rows if at(r) and r["method"] == "iterative_robust"]
-        peers = [r for r in sweep_rows if at(r) and r["method"] in TARGET_PEERS]
-        if not robust or not peers:
-            continue
-        ok = [r for r in peers if r["over_1"] <= TARGET_SHARE]
-        if ok:
-            best = min(ok, key=lambda r: r["fetch_mean"])
-            basis = "cheapest peer ≤ 1 %"
-        else:
-            top = max(r["count"] for r in peers)
-            best = min((r for r in peers if r["count"] == top), key=lambda r: r["fetch_mean"])
-            basis = f"no peer ≤ 1 %: cheapest at {top}"
-        own = robust[0]
-        ratio = own["fetch_mean"] / best["fetch_mean"]
-        rows.append({
-            "material": material, "scale": scale, "theta": theta,
-            "robust_over_1": own["over_1"], "robust_fetch_mean": own["fetch_mean"],
-            "peer": f"{best['method']} {best['param']}={best['count']}",
-            "peer_over_1": best["over_1"], "peer_fetch_mean": best["fetch_mean"],
-            "basis": basis, "ratio": ratio,
-            "met": bool(own["over_1"] <= TARGET_SHARE and ratio <= TARGET_RATIO),
-        })
-    return rows
-
-
 def speed_targets(fields, size: int, repeats: int) -> dict[str, Any]:
     """The issue's CPU targets: pom's overhead over bare sampling, and exact at 80°."""
     out: dict[str, Any] = {"pom_overhead": [], "exact_80": []}
@@ -317,7 +284,7 @@ def pivot(title: str, rows, angles, cell) -> Table:
     return table
 
 
-def print_report(console: Console, args, main_rows, sweep_rows, target_rows, speed) -> None:
+def print_report(console: Console, args, main_rows, sweep_rows, speed) -> None:
     console.print(f"[b]reliefkit {rk.__version__}[/b] — {args.size}² rays, {args.heights}² "
                   f"heights, φ = {PHI:g}°, timing: median of {args.repeats}")
     for material in args.materials:
@@ -354,20 +321,6 @@ def print_report(console: Console, args, main_rows, sweep_rows, target_rows, spe
                             f"{index[(name, n)]['fetch_mean']:.1f}"
                             for n in args.sweep_counts))
                     console.print(table)
-    if target_rows:
-        table = Table(title="DESIGN §4 target: iterative_robust ≤ 1 % of rays > 1 texel with "
-                      "≤ 0.5× the mean fetches of the cheapest peer setting reaching 1 %",
-                      box=box.MARKDOWN, title_justify="left")
-        for column in ("material", "s", "θ", "robust >1tx", "robust fetches", "peer",
-                       "peer >1tx", "peer fetches", "ratio", "met"):
-            table.add_column(column)
-        for r in target_rows:
-            table.add_row(r["material"], f"{r['scale']:g}", f"{r['theta']:g}°",
-                          f"{100 * r['robust_over_1']:.2f}%", f"{r['robust_fetch_mean']:.1f}",
-                          r["peer"] + ("" if r["basis"].startswith("cheapest") else " (at max)"),
-                          f"{100 * r['peer_over_1']:.2f}%", f"{r['peer_fetch_mean']:.1f}",
-                          f"{r['ratio']:.2f}", "yes" if r["met"] else "NO")
-        console.print(table)
     if speed:
         table = Table(title="speed targets", box=box.MARKDOWN, title_justify="left")
         for column in ("target", "material", "measured", "met"):
@@ -410,10 +363,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                     f"θ={theta:g}°")
                     scene = Scene(field, args.size, scale, theta)
                     sweep_rows += run_sweep(scene, triples, args.sweep_counts, progress, task)
-    target_rows = robust_target(main_rows, sweep_rows)
     speed = {} if args.no_targets else speed_targets(list(fields.values()), args.size,
                                                      args.repeats)
-    print_report(console, args, main_rows, sweep_rows, target_rows, speed)
+    print_report(console, args, main_rows, sweep_rows, speed)
     elapsed = time.perf_counter() - started
 
     args.out.mkdir(parents=True, exist_ok=True)
@@ -425,7 +377,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "config": {**config, "phi": PHI, "reliefkit": rk.__version__,
                    "python": platform.python_version(), "machine": platform.machine(),
                    "seconds": elapsed},
-        "methods": main_rows, "sweep": sweep_rows, "target": target_rows, "speed": speed,
+        "methods": main_rows, "sweep": sweep_rows, "speed": speed,
         "metrics": {"errors": list(ErrorStats.__dataclass_fields__),
                     "fetches": list(asdict(FetchStats(0, 0, 0, 0)))},
     }

@@ -106,3 +106,36 @@ def test_benchmark_smoke_run(tmp_path):
     # written atomically: no temporary files left beside the results
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "bench_methods.csv", "bench_methods.json", "bench_methods_sweep.csv"]
+
+
+def _run(script: str, *args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(BENCHMARKS / script), *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_target_benchmark_smoke_and_resume(tmp_path):
+    state = tmp_path / "target.jsonl"
+    args = ("--texture-size", "32", "--side", "8", "--patches", "1", "--materials", "sine",
+            "--thetas", "60,85", "--scales", "0.1", "--state", str(state),
+            "--markdown", str(tmp_path / "target.md"))
+    done = _run("bench_target.py", *args, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    rows = [json.loads(line) for line in state.read_text().splitlines()]
+    assert [(r["material"], r["theta"]) for r in rows] == [("sine", 60.0), ("sine", 85.0)]
+    for r in rows:
+        assert r["bound"] == (0.5 if r["theta"] >= 75 else 1.0)
+        assert set(r["peers"]) >= {"pom", "relief", "secant", "cone", "qdm", "maxmip"}
+    table = (tmp_path / "target.md").read_text()
+    assert table.count("| sine | 0.1 |") == 2 and "cases" in table
+    # a second run resumes: nothing is measured again, the table is the same
+    again = _run("bench_target.py", *args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert len(state.read_text().splitlines()) == 2
+    assert (tmp_path / "target.md").read_text() == table
+
+
+def test_precompute_benchmark_smoke(tmp_path):
+    done = _run("bench_precompute.py", "--sizes", "64", "--repeats", "1", "--material", "sine",
+                cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "iterative_robust" in done.stdout and " 64²" in done.stdout

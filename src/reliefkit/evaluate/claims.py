@@ -10,8 +10,8 @@ The four claims of the paper (``docs/paper.md``) about its iterative method:
 3. it gives more realistic images than offset limiting (FLIP and SSIM of both against the
    supersampled exact-shaded reference; the swimming of both on a turntable is shown beside);
 4. at equal error it is cheaper than ray-marching methods (the fewest mean fetches with which
-   it, and each of ``pom``, ``relief``, ``secant``, ``cone``, gets to ≤ 5 % and ≤ 1 % of pixels
-   more than 1 texel off).
+   it, and each of ``pom``, ``relief``, ``secant``, ``cone``, ``qdm``, ``maxmip``, gets to ≤ 5 %
+   and ≤ 1 % of pixels more than 1 texel off).
 
 Every verdict follows a rule written next to it (:data:`VERDICT_RULES`), applied to numbers
 measured here and printed with them; a claim the numbers do not support is reported as failing.
@@ -38,7 +38,8 @@ from . import metrics
 from .cost import TARGET_SCALES, TARGET_THETAS
 from .inputs import load_field, start_points
 
-PEERS: tuple[str, ...] = ("pom", "relief", "secant", "cone")
+#: the ray-marching peers claim 4 is held against (DESIGN §4's six)
+PEERS: tuple[str, ...] = ("pom", "relief", "secant", "cone", "qdm", "maxmip")
 #: the fixed layer (or iteration) counts DESIGN §4 compares at
 LAYERS: tuple[int, ...] = (1, 2, 4, 8, 16, 32, 64, 128)
 CLAIM_THETAS: tuple[float, ...] = (30.0, 45.0, 60.0, 75.0, 85.0)
