@@ -3,8 +3,9 @@
 Every image (plots, heat maps, rendered comparisons) is embedded as a ``data:`` URI, the style
 sheet is inline, and nothing is fetched from the network, so the page can be mailed or archived
 as one file. It holds the settings of every run, the software versions, the tables of results,
-the Pareto fronts (against mean and 8×4 block-max fetches), error against view angle, failure heat maps, convergence histograms and, when
-the sweep rendered images, the method / exact / difference images side by side.
+the Pareto fronts (against mean and 8×4 block-max fetches), error against view angle, failure
+heat maps, convergence histograms and, when the sweep rendered images, the method / exact /
+difference images side by side.
 
 References
 ----------
