@@ -48,6 +48,24 @@ def load_state(path: Path) -> dict[tuple, dict]:
     return done
 
 
+def summary_by_angle(rows: list[dict]) -> list[str]:
+    """One table line per view angle: how often the target holds, and by how much it misses."""
+    from collections import Counter
+    from statistics import median
+
+    lines = []
+    for theta in sorted({r["theta"] for r in rows}):
+        group = [r for r in rows if r["theta"] == theta]
+        ratios = [r["ratio"] for r in group]
+        peers = Counter(r["versus"].split()[0] for r in group)
+        lines.append(
+            f"| {theta:.0f}° | {len(group)} | {sum(r['share_over_1'] <= 0.01 for r in group)} | "
+            f"{sum(r['ratio'] <= r['bound'] for r in group)} (≤ {group[0]['bound']:g}) | "
+            f"{median(ratios):.2f} | {min(ratios):.2f}–{max(ratios):.2f} | "
+            + ", ".join(f"{name} {count}" for name, count in peers.most_common()) + " |")
+    return lines
+
+
 def markdown(rows: list[dict], args: argparse.Namespace) -> str:
     met = sum(r["met"] for r in rows)
     accurate = sum(r["share_over_1"] <= 0.01 for r in rows)
@@ -64,6 +82,11 @@ def markdown(rows: list[dict], args: argparse.Namespace) -> str:
         f"of {sum(r['theta'] < 75 for r in rows)}; ratio ≤ 0.5 at θ ≥ 75°: "
         f"{sum(r['ratio'] <= 0.5 for r in grazing)} of {len(grazing)}; ratio ≤ 1.0 at θ ≥ 75°: "
         f"{sum(r['ratio'] <= 1.0 for r in grazing)} of {len(grazing)}",
+        "",
+        "| θ | cases | accurate | ratio ≤ bound | median ratio | range of ratios | cheapest "
+        "peer (cases) |",
+        "|---|---|---|---|---|---|---|",
+        *summary_by_angle(rows),
         "",
         "| material | s | θ | robust > 1 texel | robust mean / block max | cheapest peer "
         "(block max, mean) | ratio (block max) | bound | met |",
