@@ -119,6 +119,9 @@ def param_help() -> dict[str, str]:
                                for value, methods in defaults.items())
             parts.append(f"{lead}{doc}; default {values}")
         out[pname] = ". ".join(parts)
+    curved_on = [name for name in registry.names() if registry.get(name).curved_silhouettes]
+    if curved_on and "silhouettes" in out:
+        out["silhouettes"] += f"; on a curved surface, default True for {', '.join(curved_on)}"
     return out
 
 
@@ -136,14 +139,18 @@ def given_params(args: argparse.Namespace) -> dict[str, str]:
     return params
 
 
-def method_params(args: argparse.Namespace, method: str) -> dict[str, Any]:
-    """The parameters given on the command line for ``method``, validated by the registry."""
-    return registry.get(method).resolve(given_params(args))
+def method_params(args: argparse.Namespace, method: str, *,
+                  curved: bool = False) -> dict[str, Any]:
+    """The parameters given on the command line for ``method``, validated by the registry;
+    the rest at their defaults for a ``curved`` surface or not (``Method.resolve``)."""
+    return registry.get(method).resolve(given_params(args), curved=curved)
 
 
-def params_by_method(args: argparse.Namespace, methods: Sequence[str]) -> dict[str, dict]:
-    """Each given parameter applied to every method in ``methods`` that has it; a parameter
-    that none of them has is an error."""
+def params_by_method(args: argparse.Namespace, methods: Sequence[str], *,
+                     curved: bool = False) -> dict[str, dict]:
+    """Each given parameter applied to every method in ``methods`` that has it (the rest at
+    their defaults for a ``curved`` surface or not); a parameter that none of them has is an
+    error."""
     given = given_params(args)
     out: dict[str, dict] = {}
     used: set[str] = set()
@@ -151,7 +158,7 @@ def params_by_method(args: argparse.Namespace, methods: Sequence[str]) -> dict[s
         own = {p.name for p in registry.get(name).params}
         mine = {k: v for k, v in given.items() if k in own}
         used |= set(mine)
-        out[name] = registry.get(name).resolve(mine)
+        out[name] = registry.get(name).resolve(mine, curved=curved)
     unused = sorted(set(given) - used)
     if unused:
         raise CLIError(f"no method among {', '.join(methods)} has a parameter {unused[0]!r}")

@@ -179,7 +179,9 @@ def _curved_comparison(scene: Scene, material, methods: Sequence[str], notes: li
     for name in methods:
         own = registry.get(name).resolve(params.get(name, {}))
         if wanted and "silhouettes" not in own:
-            notes.append(f"{name} does not support silhouettes yet; drawn without")
+            notes.append(f"{name} does not support silhouettes (the flat ground truth); drawn "
+                         "without" if registry.get(name).kind == "truth" else
+                         f"{name} does not support silhouettes yet; drawn without")
         if before is not None:
             before(name)
         result = render(scene, material, name, backend=backend, scale=scale,
@@ -254,8 +256,9 @@ def parse_methods(text: str) -> list[str]:
 def compare_once(args: argparse.Namespace, material, view: float, png_path: Path,
                  html_path: Path) -> Comparison:
     methods = parse_methods(args.methods)
-    params = params_by_method(args, [m for m in methods if m in registry.names()])
     scene = scene_from_args(args, view=view)
+    params = params_by_method(args, [m for m in methods if m in registry.names()],
+                              curved=scene.surface.curved)
     backend = getattr(args, "backend", "cpu")
 
     def before(name: str) -> None:

@@ -93,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
         for path in aov_paths(output, names).values():
             check_output(path, force=args.force, suffixes=(".npy",))
     scene = scene_from_args(args)
+    # the defaults of the surface (iterative_robust's silhouettes are on where it is curved)
+    params = method_params(args, method, curved=scene.surface.curved)
     material = load_material(args)
     prepare_method(method, material, params)
     with progress_bar(f"rendering {method}", total=1) as advance:

@@ -54,5 +54,5 @@ def run(args: argparse.Namespace) -> int:
     state = ViewState(method=args.method, scale=float(scale), view=args.view,
                       azimuth=args.azimuth, width=width, height=height, surface=surface)
     if args.silhouettes:
-        state.toggle_silhouettes()
+        state.set_silhouettes(True)
     return run_viewer(material, state, screenshot=args.screenshot, frames=args.frames)

@@ -44,12 +44,12 @@ def axis_exit(cell, level, cells, size, step, wrap, p0, velocity):
 
 
 @device
-def node_exit(rows, cols, level, ci, cj, sx, sy, wrap, p0u, p0v, vu, vv):
-    """The t at which the ray leaves the node of ``level`` over cell ``(ci, cj)`` (0: never,
-    the ray reaches the bottom plane inside it)."""
+def node_exit(rows, cols, level, ci, cj, sx, sy, wrap, p0u, p0v, vu, vv, t_end):
+    """The t at which the ray leaves the node of ``level`` over cell ``(ci, cj)`` (``t_end``:
+    never, the ray leaves the relief volume inside it: 0, its bottom, on a flat surface)."""
     ex = axis_exit(cj, level, cols[0], cols[level], sx, wrap, p0u, vu)
     ey = axis_exit(ci, level, rows[0], rows[level], sy, wrap, p0v, vv)
-    return max(ex, ey, 0.0)
+    return max(ex, ey, t_end)
 
 
 @device

@@ -52,6 +52,9 @@ The interface for a method (CPU kernels and GLSL alike)
   is ``t_max`` to the bit) and takes the bottom sample's height as exactly 0 where the ray
   reaches the bottom (so that it is under the surface, as on the plane); a step method that
   moves ``t`` below ``t_lo`` has left the volume;
+- a method that compares the ray with a plane of height ``s·m`` (a max mip's node) asks where
+  the bent ray comes down to it (:func:`plane_crossing`; GLSL ``rk_plane_crossing``), and a
+  quadratic solve per cell (``_walk._solve_cell``, GLSL ``rk_solve_cell``) takes the bend too;
 - a ray that leaves the volume without a crossing is reported as a miss: the kernel returns a
   fifth array ``hit`` (false there) beside ``(t, fetches, iterations, converged)``, with ``t``
   set to ``t_lo`` (finite, so that shading stays defined) and ``converged`` false; the registry
@@ -102,6 +105,22 @@ def volume_exit(vh, s, t_max, q):
     if disc >= 0.0:
         return t_max - 2.0 * s / (vh + math.sqrt(disc)), True
     return t_max - vh / q, False
+
+
+@device
+def plane_crossing(m, vh, s, t_max, q):
+    """The largest ``t`` at which the bent ray comes down to the height ``s·m`` (``m ≤ 1``).
+
+    ``s·m/V_h`` on the straight ray (``q = 0``, to the bit); ``−inf`` where the ray turns above
+    that height (a convex surface, ``V_h² < 4·q·s·(1 − m)``): it never comes down to it.
+    """
+    if q == 0.0:
+        return s * m / vh
+    depth = s - s * m
+    disc = vh * vh - 4.0 * q * depth
+    if disc < 0.0:
+        return -math.inf
+    return t_max - 2.0 * depth / (vh + math.sqrt(disc))
 
 
 def bend_values(curvature: np.ndarray, view: np.ndarray, scale: np.ndarray) -> np.ndarray:

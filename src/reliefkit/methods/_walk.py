@@ -5,6 +5,11 @@ goes down the ray from a start point known to lie above the surface, skips empty
 min–max pyramid and solves each cell's quadratic for its largest root. ``exact`` walks every ray
 from the top of the relief; ``iterative_robust`` hands a ray over to it where its cone steps
 become short. See :mod:`reliefkit.methods.exact` for the algorithm and its references.
+
+The cell solve also takes the bend ``q`` of a curved reference surface (the ``silhouettes``
+option, :mod:`reliefkit.methods._silhouette`): the bent ray's height ``t·V_h + q·(t_max − t)²`` is
+itself a quadratic in ``t``, so the cell's equation stays a quadratic, solved the same way
+(``maxmip`` and ``iterative_robust`` use it; with ``q = 0`` nothing changes).
 """
 
 from __future__ import annotations
@@ -148,8 +153,12 @@ def _root_in(lo, hi, c0, c1, c2):
 
 
 @_routine
-def _solve_cell(heights, wrap, ci, cj, t_lo, t_hi, p0u, p0v, vu, vv, vh, s):
-    """Largest root of f on ``[t_lo, t_hi]`` inside cell ``(ci, cj)``; ``(found, t)``."""
+def _solve_cell(heights, wrap, ci, cj, t_lo, t_hi, p0u, p0v, vu, vv, vh, s, q, t_max):
+    """Largest root of f on ``[t_lo, t_hi]`` inside cell ``(ci, cj)``; ``(found, t)``.
+
+    ``q`` is the ray's bend (0 on a flat surface): f is then taken against the bent ray height
+    ``t·V_h + q·(t_max − t)²``.
+    """
     rows, cols = heights.shape
     i0 = texel_index(ci, rows, wrap)
     i1 = texel_index(ci + 1, rows, wrap)
@@ -170,6 +179,12 @@ def _solve_cell(heights, wrap, ci, cj, t_lo, t_hi, p0u, p0v, vu, vv, vh, s):
     c0 = s * (h00 + a * px + b * py + c * px * py) - t_hi * vh
     c1 = s * (a * bx + b * by + c * (px * by + py * bx)) - vh
     c2 = s * c * bx * by
+    if q != 0.0:
+        # −q·(T − τ)², T = t_max − t_hi: the bent ray's extra height, a quadratic in τ too
+        big_t = t_max - t_hi
+        c0 -= q * big_t * big_t
+        c1 += 2.0 * q * big_t
+        c2 -= q
     if c0 >= 0.0:
         return True, t_hi
     lo = t_lo - t_hi
@@ -283,7 +298,8 @@ def trace_ray(heights, wrap, maxima, use_pyramid, p0u, p0v, vu, vv, vh, s, t_sta
         ex = _exit_t(cj, sx, cols, wrap, p0u, vu)
         ey = _exit_t(ci, sy, rows, wrap, p0v, vv)
         t_lo = min(max(ex, ey, 0.0), t_hi)
-        found, t = _solve_cell(heights, wrap, ci, cj, t_lo, t_hi, p0u, p0v, vu, vv, vh, s)
+        found, t = _solve_cell(heights, wrap, ci, cj, t_lo, t_hi, p0u, p0v, vu, vv, vh, s, 0.0,
+                               t_max)
         if found:
             return min(max(t, 0.0), t_max), steps, cells, True
         if t_lo <= 0.0:
@@ -300,11 +316,12 @@ def trace_ray(heights, wrap, maxima, use_pyramid, p0u, p0v, vu, vv, vh, s, t_sta
 
 
 @_routine
-def solve_segment(heights, wrap, p0u, p0v, vu, vv, vh, s, t_hi, t_lo, max_cells):
+def solve_segment(heights, wrap, p0u, p0v, vu, vv, vh, s, t_hi, t_lo, max_cells, q):
     """The largest root on ``[t_lo, t_hi]``, solving each cell the segment crosses, top down.
 
     Returns ``(found, t, cells)``: ``found`` false means ``f < 0`` on the whole segment (as far
-    as ``max_cells`` patch reads reach; ``t`` is then where the reads stopped).
+    as ``max_cells`` patch reads reach; ``t`` is then where the reads stopped). ``q`` is the
+    ray's bend (0: the straight ray).
     """
     rows, cols = heights.shape
     t_max = s / vh
@@ -318,7 +335,8 @@ def solve_segment(heights, wrap, p0u, p0v, vu, vv, vh, s, t_hi, t_lo, max_cells)
         ex = _exit_t(cj, sx, cols, wrap, p0u, vu)
         ey = _exit_t(ci, sy, rows, wrap, p0v, vv)
         lo = min(max(ex, ey, t_lo), t_hi)
-        found, t = _solve_cell(heights, wrap, ci, cj, lo, t_hi, p0u, p0v, vu, vv, vh, s)
+        found, t = _solve_cell(heights, wrap, ci, cj, lo, t_hi, p0u, p0v, vu, vv, vh, s, q,
+                               t_max)
         if found:
             return True, t, cells
         if lo <= t_lo:

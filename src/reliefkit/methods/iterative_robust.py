@@ -43,6 +43,32 @@ It also stops when ``|d| < threshold`` (as the paper's method does). ``converged
 A descent step costs the paper's 3 multiplications and 4 additions plus the gain, its bound and
 the check (``reliefkit ops`` counts them from the compiled shader).
 
+**Silhouettes** (:mod:`reliefkit.methods._silhouette`; on by default where the render paths trace
+a curved surface, off in :func:`reliefkit.trace` and on the plane). The ray height becomes the
+bent one, ``Z(H) = H + λ·(1 − H)²`` with ``λ = q·t_max²/s`` (``t = t_max·H`` and the uv stay
+those of the straight ray), and every gap is ``h − Z``. What keeps the steps safe:
+
+- *the cone step.* Below the current point (``τ = 1 − H``) the bent ray falls by
+  ``δ·(1 − 2λτ) + λ·δ²`` over a drop ``δ`` in H. On a convex surface (``λ > 0``) that is never
+  more than ``δ``: the bent ray lies above the straight one from the same point, so the flat
+  cone step on the bent gap stays conservative. On a concave one (``λ < 0``) it falls faster,
+  and the step is the drop at which it meets the cone, the positive root of
+  ``|λ|·δ² + (1 − 2λτ + r/c)·δ = g``;
+- *the check of an over-relaxed step.* The landing point's cone covers the uncovered part ``u``
+  when ``c·(g_n + σ·u) > u·r``, with ``σ`` the slope of a line under the bent ray over that part:
+  its tangent at the landing point, ``1 − 2λτ_n`` (convex), or its chord, ``1 − 2λτ_n + λ·u``
+  (concave);
+- *the exact solve.* The bent ray height is a quadratic in ``t``, so each cell's equation is
+  still a quadratic (:func:`reliefkit.methods._walk.solve_segment` takes the bend);
+- *the end of the volume.* A step that goes below ``t_lo`` stops there: where the ray reaches the
+  bottom of the volume that point is under the surface by definition (a bracket, as ``H = 0`` on
+  the plane); where it leaves through the top, the point is verified like any landing and,
+  nothing found above it, the ray has **missed** (``hit`` false, ``t = t_lo``). Rule 1 returns
+  where the bent ray comes down to the height read at the middle of ``[t_lo, t_max]`` (a miss
+  where it turns above it); refinement takes the bent gaps.
+
+With ``q = 0`` each of these is the flat rule to the bit.
+
 References
 ----------
 The paper: "An iterative method for improving the realism of relief-surface image synthesis that
@@ -75,6 +101,7 @@ from ..materials import conemap
 from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
 from ..materials.sampling import bilinear_rg
+from ._silhouette import SILHOUETTES, plane_crossing, ray_height, volume_exit
 from ._walk import solve_segment
 from .registry import Method, Param, register
 
@@ -95,7 +122,8 @@ def _height_cone(texture, wrap, u, v):
 
 @kernel
 def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_steps,
-            threshold, budget, overrelax, t_out, fetches, iterations, converged):
+            threshold, budget, overrelax, bend, silhouettes, t_out, fetches, iterations,
+            converged, hit):
     rows = texture.shape[0]
     cols = texture.shape[1]
     for k in prange(p0u.shape[0]):
@@ -108,17 +136,37 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         r = b / a  # uv travel per unit of ray height H
         per_t = math.sqrt((vu[k] * cols) ** 2 + (vv[k] * rows) ** 2)  # texels per unit t
         per_h = per_t * t_max  # texels per unit of H
+        q = 0.0
+        lift = 0.0  # the bend in units of s per unit of H²: Z(H) = H + lift·(1 − H)²
+        t_end = 0.0  # where the ray leaves the volume: its bottom on a flat surface
+        bottom = True
+        span = per_h  # texels the ray crosses inside the volume
+        if silhouettes:
+            q = bend[k]
+            lift = q * t_max * t_max / s
+            t_end, bottom = volume_exit(a, s, t_max, q)
+            span = (t_max - t_end) * per_t
+        h_end = t_end / t_max
         n_fetch = 0
         done = False
-        if per_h <= 2.0 * budget:
+        missed = False
+        if span <= 2.0 * budget:
             # 1. the whole ray spans at most 2·budget texels: any point of it is within budget
             # of the hit, and Kaneko's step from its middle gives the depth (one fetch)
-            h, _ = _height_cone(texture, wrap, p0u[k] + 0.5 * t_max * vu[k],
-                                p0v[k] + 0.5 * t_max * vv[k])
-            t_out[k] = s * h / a
+            h, _ = _height_cone(texture, wrap, p0u[k] + 0.5 * (t_end + t_max) * vu[k],
+                                p0v[k] + 0.5 * (t_end + t_max) * vv[k])
+            inside = True
+            if silhouettes:
+                # where the bent ray comes down to s·h; a miss where it turns above it
+                t = plane_crossing(h, a, s, t_max, q)
+                inside = t >= t_end
+                t_out[k] = min(max(t, t_end), t_max)
+            else:
+                t_out[k] = s * h / a
             fetches[k] = 1
             iterations[k] = 1
-            converged[k] = True
+            converged[k] = inside
+            hit[k] = inside
             continue
         floor_h = budget / per_h  # the shortest step, budget texels along the ray
         reach_h = 2.0 * budget / per_h  # the most a step goes past its cone: 2·budget texels
@@ -140,10 +188,16 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         drop_c = 0.0
         mode = 0  # what was fetched: 0 the top, 1 a step's landing, 2 a cone's boundary
         plain = False  # after going back to a cone's boundary: one step without overrelax
+        at_end = False  # the ray is where it leaves the volume (t_end)
         while n_fetch < max_steps:
             h, c = _height_cone(texture, wrap, pu, pv)
             n_fetch += 1
-            d = h - ray_h
+            if not silhouettes:
+                d = h - ray_h
+            elif at_end and bottom:
+                d = h  # the bottom of the volume: under the surface by definition
+            else:
+                d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
             t = t_max * ray_h  # (5) keeps t·V_h = s·H, as in ``iterative``
             if d >= 0.0:
                 # under the surface after a step: a bracket; on it at the top (h = 1) or at a
@@ -153,12 +207,17 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                 break
             if mode == 1:
                 cover = (h_a - drop_c) - ray_h  # the part of the step the first cone missed
+                # the bent ray's rise over the part, per unit of H, bounded below by a line
+                # (its tangent where convex, its chord where concave)
+                rise = 1.0
+                if silhouettes:
+                    rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * cover
                 # covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
-                if cover > 0.0 and not c * (-d + cover) > cover * r * (1.0 - c):
+                if cover > 0.0 and not c * (-d + cover * rise) > cover * r * (1.0 - c):
                     if cover * per_h <= solvable:
                         found, t_root, read = solve_segment(heights, wrap, p0u[k], p0v[k], vu[k],
                                                             vv[k], a, s, top_a, t,
-                                                            solvable + 2)
+                                                            solvable + 2, q)
                         n_fetch += read
                         if found:
                             t = t_root
@@ -173,8 +232,12 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                         pv = pv_a + step * wv
                         mode = 2
                         plain = True
+                        at_end = False
                         continue
             # a point known above the surface, with nothing missed above it: the next step
+            if at_end:
+                missed = True  # where the ray leaves the volume through its top
+                break
             if -d < threshold:
                 done = True
                 break
@@ -182,7 +245,15 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
             # 3. the conservative cone step (its drop in H), 4. the step taken: longer, at least
             # budget texels along the ray; no overrelax where nothing rises anywhere (g = 1):
             # the cone step lands on the highest plane, which the relief may touch
-            drop_c = c * gap * a / (c * a + b * (1.0 - c))
+            if lift < 0.0:
+                # concave: the bent ray falls faster, by slope·δ + |lift|·δ²; the drop at which
+                # it meets the cone, a quadratic's positive root (cancellation-free form)
+                slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * c * a + b * (1.0 - c)
+                drop_c = 2.0 * c * gap * a / (slope + math.sqrt(
+                    slope * slope - 4.0 * lift * gap * (c * a) * (c * a)))
+            else:
+                # flat or convex: the bent ray lies above the straight one, the flat step holds
+                drop_c = c * gap * a / (c * a + b * (1.0 - c))
             if plain:
                 # after going back: a plain cone step, forced no further than can be solved
                 drop = max(drop_c, min(floor_h, solvable / per_h))
@@ -200,10 +271,11 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
             pu = pu + step * wu  # formula (4)
             pv = pv + step * wv
             ray_h = ray_h + step * a  # formula (5)
-            if ray_h <= 0.0:
-                ray_h = 0.0
-                pu = p0u[k]
-                pv = p0v[k]
+            if ray_h <= h_end:
+                ray_h = h_end
+                pu = p0u[k] + t_end * vu[k]
+                pv = p0v[k] + t_end * vv[k]
+                at_end = True
             mode = 1
         if bracket:
             # 5. the secant gain inside [t_b, t_a]; the root lies below the cone's boundary
@@ -223,7 +295,10 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                 pv = p0v[k] + t_s * vv[k]
                 h, _ = _height_cone(texture, wrap, pu, pv)
                 n_fetch += 1
-                d = h - t_s * a / s
+                if silhouettes:
+                    d = h - ray_height(t_s, a, t_max, q) / s
+                else:
+                    d = h - t_s * a / s
                 if abs(d) < threshold:
                     estimate = t_s
                     done = True
@@ -246,10 +321,13 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                     done = True
                     break
             t = min(max(estimate, t_b), min(t_a, top_a))
-        t_out[k] = min(max(t, 0.0), t_max)
+        if missed:
+            t = t_end
+        t_out[k] = min(max(t, t_end), t_max)
         fetches[k] = n_fetch
         iterations[k] = n_fetch
-        converged[k] = done
+        converged[k] = done and not missed
+        hit[k] = not missed
 
 
 def _prepare(field, **params):
@@ -272,7 +350,8 @@ def _textures(field, data):
                        "never wider than built)"),)
 
 
-def _kernel(field, rays, prepared, *, max_steps, refine_steps, threshold, budget, overrelax):
+def _kernel(field, rays, prepared, *, max_steps, refine_steps, threshold, budget, overrelax,
+            silhouettes):
     texture, heights = prepared
     p0 = rays.p0
     _, _, vu, vv, vh = rays.columns()
@@ -281,9 +360,13 @@ def _kernel(field, rays, prepared, *, max_steps, refine_steps, threshold, budget
     fetches = np.empty(n, dtype=np.int32)
     iterations = np.empty(n, dtype=np.int32)
     converged = np.empty(n, dtype=np.bool_)
+    hit = np.empty(n, dtype=np.bool_)
     _robust(texture, heights, field.wrap, np.ascontiguousarray(p0[:, 0]),
             np.ascontiguousarray(p0[:, 1]), vu, vv, vh, rays.scale, max_steps, refine_steps,
-            threshold, budget, overrelax, t, fetches, iterations, converged)
+            threshold, budget, overrelax, rays.bend_column(), silhouettes, t, fetches,
+            iterations, converged, hit)
+    if silhouettes:
+        return t, fetches, iterations, converged, hit
     return t, fetches, iterations, converged
 
 
@@ -305,8 +388,10 @@ register(Method(
               maximum=64),
         Param("threshold", 1e-4, "stop when |h − h_V| is below this, in units of the scale s",
               minimum=0.0),
+        SILHOUETTES,
     ),
     kernel=_kernel,
     prepare=_prepare,
     textures=_textures,
+    curved_silhouettes=True,
 ))

@@ -25,6 +25,14 @@ place of its node (the patch's max is its corners', so the node would tell nothi
 max mip is built once per height field and reported as precomputation. The reference plane is
 ignored: the walk spans the relief volume from ``P0``.
 
+With ``silhouettes`` (:mod:`reliefkit.methods._silhouette`) the walk follows the bent ray of a
+curved surface over ``[t_lo, t_max]``: a node's max is compared where the bent ray comes down to
+it (:func:`~reliefkit.methods._silhouette.plane_crossing`; a ray that turns above it skips the
+node), a node's exit is at least ``t_lo``, and the cell's quadratic takes the bend. Where the ray
+reaches the bottom of the volume the point there is the hit (the flat walk's ``t = 0``); where it
+leaves through the top, skipping past ``t_lo`` or a last cell with no root is a miss. Every skip
+stays conservative, so the first root found is the bent ray's visible crossing.
+
 References
 ----------
 Tevs, A., Ihrke, I., Seidel, H.-P. (2008). Maximum mipmaps for fast, accurate, and scalable
@@ -38,6 +46,7 @@ import numpy as np
 from .._numba import kernel, prange
 from ..materials.maxmip import max_mip, node_max
 from ._quadtree import columns, locate, node_exit, routine, same_node
+from ._silhouette import SILHOUETTES, plane_crossing, volume_exit
 from ._walk import _axis_step, _exit_t, _solve_cell
 from .registry import Method, Param, register
 
@@ -47,9 +56,15 @@ MAX_ITERATIONS = 4096
 
 @routine
 def maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s,
-               max_iterations):
-    """One ray's traversal: ``(t, steps, finished)`` (see the module docstring)."""
+               max_iterations, q, silhouettes):
+    """One ray's traversal: ``(t, steps, finished, hit)`` (see the module docstring)."""
     t_max = s / vh
+    t_end = 0.0  # where the ray leaves the volume: its bottom on a flat surface
+    bottom = True
+    if silhouettes:
+        t_end, bottom = volume_exit(vh, s, t_max, q)
+    else:
+        q = 0.0
     sx = _axis_step(vu, cols[0], t_max)
     sy = _axis_step(vv, rows[0], t_max)
     top = rows.shape[0] - 1
@@ -61,10 +76,13 @@ def maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s
     while steps < max_iterations:
         steps += 1
         if level > 0:
-            plane = s * node_max(data, offsets, rows, cols, level, ci, cj, wrap) / vh
-            leave = node_exit(rows, cols, level, ci, cj, sx, sy, wrap, p0u, p0v, vu, vv)
+            plane = plane_crossing(node_max(data, offsets, rows, cols, level, ci, cj, wrap), vh,
+                                   s, t_max, q)
+            leave = node_exit(rows, cols, level, ci, cj, sx, sy, wrap, p0u, p0v, vu, vv, t_end)
             if leave > plane:
                 # above the node's max all the way through it: skip to the next node
+                if leave <= t_end and not bottom:
+                    return t_end, steps, False, False  # out through the top of the volume
                 ci_old, cj_old = ci, cj
                 t = leave
                 ci, cj = locate(t, sx, sy, rows, cols, wrap, p0u, p0v, vu, vv)
@@ -79,12 +97,14 @@ def maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s
             continue
         ex = _exit_t(cj, sx, cols[0], wrap, p0u, vu)
         ey = _exit_t(ci, sy, rows[0], wrap, p0v, vv)
-        t_lo = min(max(ex, ey, 0.0), t)
-        found, root = _solve_cell(heights, wrap, ci, cj, t_lo, t, p0u, p0v, vu, vv, vh, s)
+        t_lo = min(max(ex, ey, t_end), t)
+        found, root = _solve_cell(heights, wrap, ci, cj, t_lo, t, p0u, p0v, vu, vv, vh, s, q,
+                                  t_max)
         if found:
-            return min(max(root, 0.0), t_max), steps, True
-        if t_lo <= 0.0:
-            return 0.0, steps, True  # f(0) = s·h(P0) ≥ 0: only rounding hides a root at P0
+            return min(max(root, t_end), t_max), steps, True, True
+        if t_lo <= t_end:
+            # the bottom: f = s·h ≥ 0 there, only rounding hides a root; the top: a miss
+            return t_end, steps, bottom, bottom
         ci_old, cj_old = ci, cj
         if ex >= t_lo:
             cj += sx
@@ -93,18 +113,20 @@ def maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s
         t = t_lo
         if highest >= 1 and not same_node(rows, cols, 1, ci, cj, ci_old, cj_old, wrap):
             level = 1
-    return t, steps, False
+    return t, steps, False, True
 
 
 @kernel
 def _maxmip(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s, max_iterations,
-            t_out, fetches, converged):
+            bend, silhouettes, t_out, fetches, converged, hit):
     for k in prange(p0u.shape[0]):
-        t, steps, finished = maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u[k],
-                                        p0v[k], vu[k], vv[k], vh[k], s, max_iterations)
+        t, steps, finished, inside = maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u[k],
+                                                p0v[k], vu[k], vv[k], vh[k], s, max_iterations,
+                                                bend[k], silhouettes)
         t_out[k] = t
         fetches[k] = steps
         converged[k] = finished
+        hit[k] = inside
 
 
 def _prepare(field, *, max_iterations):
@@ -116,14 +138,18 @@ def _textures(field, mip):
     return (mip.texture(),)
 
 
-def _kernel(field, rays, mip, *, max_iterations):
+def _kernel(field, rays, mip, *, max_iterations, silhouettes):
     p0u, p0v, vu, vv, vh = columns(rays)
     n = p0u.shape[0]
     t = np.empty(n)
     fetches = np.empty(n, dtype=np.int32)
     converged = np.empty(n, dtype=np.bool_)
+    hit = np.empty(n, dtype=np.bool_)
     _maxmip(field.heights, field.wrap, mip.data, mip.offsets, mip.rows, mip.cols, p0u, p0v, vu,
-            vv, vh, rays.scale, max_iterations, t, fetches, converged)
+            vv, vh, rays.scale, max_iterations, rays.bend_column(), silhouettes, t, fetches,
+            converged, hit)
+    if silhouettes:
+        return t, fetches, fetches.copy(), converged, hit
     return t, fetches, fetches.copy(), converged
 
 
@@ -137,6 +163,7 @@ register(Method(
         Param("max_iterations", MAX_ITERATIONS, "steps at most (node and patch reads, one fetch "
               "each); the published traversal has none, so the default never binds",
               minimum=1, maximum=MAX_ITERATIONS),
+        SILHOUETTES,
     ),
     kernel=_kernel,
     prepare=_prepare,

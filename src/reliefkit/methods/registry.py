@@ -88,19 +88,32 @@ class Method:
     shading_normal: Literal["map", "geometric"] = "map"
     prepare: Callable[..., tuple[Any, Precompute]] | None = None
     textures: Callable[[HeightField, Any], tuple[TextureMap, ...]] | None = None
+    #: the ``silhouettes`` option's default on a curved surface (off everywhere when false)
+    curved_silhouettes: bool = False
 
-    def defaults(self) -> dict[str, Any]:
-        return {p.name: p.default for p in self.params}
+    def defaults(self, *, curved: bool = False) -> dict[str, Any]:
+        """The parameters' defaults; on a ``curved`` surface with ``curved_silhouettes``, the
+        silhouettes option is on."""
+        values = {p.name: p.default for p in self.params}
+        if curved and self.curved_silhouettes:
+            values[SILHOUETTES] = True
+        return values
 
-    def resolve(self, params: Mapping[str, Any]) -> dict[str, Any]:
+    def resolve(self, params: Mapping[str, Any], *, curved: bool = False) -> dict[str, Any]:
         """Defaults overridden by ``params``, each validated; unknown names are an error.
 
         ``silhouettes`` given to a method without the option is an error when true and dropped
-        when false (so one setting can be handed to every method of a comparison).
+        when false (so one setting can be handed to every method of a comparison). ``curved``
+        says the rays are those of a curved surface: the defaults are then
+        :meth:`defaults` ``(curved=True)``.
         """
         known = {p.name: p for p in self.params}
         if SILHOUETTES in params and SILHOUETTES not in known:
             if Param(SILHOUETTES, False, "").validate(params[SILHOUETTES]):
+                if self.kind == "truth":
+                    raise ValueError(f"method {self.name!r} does not support silhouettes: it is "
+                                     "the ground truth of a flat surface (on a curved one, "
+                                     "reliefkit.evaluate.curved traces the truth)")
                 raise ValueError(f"method {self.name!r} does not support silhouettes yet")
             params = {k: v for k, v in params.items() if k != SILHOUETTES}
         unknown = sorted(set(params) - set(known))
@@ -109,7 +122,7 @@ class Method:
             raise ValueError(
                 f"method {self.name!r} has no parameter {unknown[0]!r} (valid: {valid})"
             )
-        resolved = self.defaults()
+        resolved = self.defaults(curved=curved)
         for key, value in params.items():
             resolved[key] = known[key].validate(value)
         return resolved
@@ -144,8 +157,14 @@ def names() -> list[str]:
 _PREPARED: dict[tuple[str, str, tuple[Any, ...]], tuple[Any, Precompute]] = {}
 
 
-def _key(method: Method, field: HeightField, params: dict[str, Any]) -> tuple:
-    return (method.name, field.content_hash, tuple(sorted(params.items())))
+def _data_params(params: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters precomputed data may depend on: all but ``silhouettes`` (a property of
+    the rays, not of the field)."""
+    return {k: v for k, v in params.items() if k != SILHOUETTES}
+
+
+def _key(method: Method, field: HeightField, params: Mapping[str, Any]) -> tuple:
+    return (method.name, field.content_hash, tuple(sorted(_data_params(params).items())))
 
 
 def prepared_data(method: Method, field: HeightField,
@@ -157,7 +176,7 @@ def prepared_data(method: Method, field: HeightField,
     if key not in _PREPARED:
         if len(_PREPARED) > 32:
             _PREPARED.clear()
-        _PREPARED[key] = method.prepare(field, **params)
+        _PREPARED[key] = method.prepare(field, **_data_params(params))
     return _PREPARED[key]
 
 

@@ -9,8 +9,11 @@ inputs give bit-identical images on any number of threads.
 A method run with ``silhouettes=True`` (``reliefkit.methods._silhouette``) is handed the rays of
 the top of the relief volume — the surface moved out by ``(1 − k)·s`` (:func:`silhouette_rays`),
 the mesh itself with the ``top`` plane — with each ray's bend; a ray that leaves the volume
-without a hit shows the background and has no depth. On a curved surface ``with_error`` measures
-against the curved ground truth (:mod:`reliefkit.evaluate.curved`), not the tangent-space one.
+without a hit shows the background and has no depth. A method whose silhouettes are on by default
+on curved surfaces (``Method.curved_silhouettes``: ``iterative_robust``) has them on where the
+scene's surface is curved, unless its parameters say otherwise. On a curved surface
+``with_error`` measures against the curved ground truth (:mod:`reliefkit.evaluate.curved`), not
+the tangent-space one.
 """
 
 from __future__ import annotations
@@ -120,7 +123,9 @@ def render_cpu(
         raise ValueError(f"scene must be a reliefkit.scene.Scene, got {type(scene).__name__}")
     material = as_material(material)
     spec = registry.get(method)
-    resolved = spec.resolve(params)
+    # a method whose silhouettes are on by default on curved surfaces (iterative_robust) gets
+    # them there unless ``params`` sets them
+    resolved = spec.resolve(params, curved=scene.surface.curved)
     s = material.default_scale if scale is None else check_scale(scale)
     mode = "none" if shadows is None else shadows
     if mode not in SHADOW_MODES:

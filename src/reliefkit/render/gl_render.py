@@ -271,7 +271,7 @@ def render_gl(
         raise ValueError(f"scene must be a reliefkit.scene.Scene, got {type(scene).__name__}")
     material = as_material(material)
     spec = registry.get(method)
-    resolved = spec.resolve(params)
+    resolved = spec.resolve(params, curved=scene.surface.curved)  # as render_cpu
     s = material.default_scale if scale is None else check_scale(scale)
     mode = "none" if shadows is None else shadows
     if mode not in SHADOW_MODES:

@@ -63,13 +63,21 @@ class ViewState:
         return make_scene(self.view, self.azimuth, width=self.width, height=self.height,
                           surface=self.surface, lights=(key, fill))
 
+    def curved(self) -> bool:
+        """Whether the surface is curved (a method's silhouettes default may depend on it)."""
+        return self.scene().surface.curved
+
     def resolved(self) -> dict[str, Any]:
-        return registry.get(self.method).resolve(self.params)
+        return registry.get(self.method).resolve(self.params, curved=self.curved())
+
+    def set_silhouettes(self, on: bool) -> None:
+        """Silhouettes on or off, for the methods that support them."""
+        if "silhouettes" in {p.name for p in registry.get(self.method).params}:
+            self.params = {**self.params, "silhouettes": bool(on)}
 
     def toggle_silhouettes(self) -> None:
         """Silhouettes on or off, for the methods that support them."""
-        if "silhouettes" in {p.name for p in registry.get(self.method).params}:
-            self.params = {**self.params, "silhouettes": not self.resolved()["silhouettes"]}
+        self.set_silhouettes(not self.resolved().get("silhouettes", False))
 
     def budget_param(self) -> str | None:
         names = [p.name for p in registry.get(self.method).params]

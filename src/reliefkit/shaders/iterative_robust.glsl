@@ -16,6 +16,11 @@
 // rises anywhere), 16-bit unorm, G rounded down; (h, g) is one read, one fetch. The gain is
 // written in g, so c is never decoded: γ_c·V.z = g/(g·V.z + s·sin θ·(1 − g)). The exact cell
 // solve reads the same heights (R) with texelFetch, one patch read per cell.
+// silhouettes (reliefkit.methods.iterative_robust, "Silhouettes"): gaps against the bent height
+// Z = H + λ·(1 − H)², λ = q·t_max²/s; on a concave surface (λ < 0) the cone step is the drop at
+// which the faster-falling bent ray meets the cone; a step's check takes a line under the bent
+// ray (tangent or chord); the cell solve takes the bend (rk_solve_cell); a step below t_lo stops
+// there: the bottom of the volume is under the surface, leaving through the top a miss.
 #define RK_CELL_TEXTURE rk_cone_map
 #include "include/ray.glsl"
 #include "include/conemap.glsl"
@@ -58,8 +63,15 @@ bool rk_solve_segment(RkRay ray, float t_hi, float t_lo, int max_cells, out floa
 }
 
 RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_steps,
-                          int refine_steps, float threshold) {
+                          int refine_steps, float threshold, bool silhouettes) {
     int before = rk_fetches;
+#ifdef RK_SILHOUETTES
+    if (!silhouettes) {  // the straight ray: every bent formula below is then the flat one
+        ray.bend = 0.0;
+        ray.t_lo = 0.0;
+        ray.reaches_bottom = true;
+    }
+#endif
     float s = ray.s;
     float a = ray.V.z;
     float b = s * length(ray.V.xy);  // s·sin θ
@@ -69,11 +81,29 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float r = b / a;  // uv travel per unit of ray height H
     float per_t = length(ray.V.xy * vec2(textureSize(rk_cone_map, 0)));  // texels per unit t
     float per_h = per_t * t_max;
+#ifdef RK_SILHOUETTES
+    float lift = ray.bend * t_max * t_max / s;  // Z(H) = H + lift·(1 − H)²
+    float t_end = ray.t_lo;
+    float h_end = t_end / t_max;
+    if ((t_max - t_end) * per_t <= 2.0 * budget) {
+        // 1. on the bent ray: where it comes down to the height read at its middle (a miss
+        // where it turns above it)
+        float h = rk_height_cone(ray.p0 + 0.5 * (t_end + t_max) * ray.V.xy).x;
+        float t_h = rk_plane_crossing(ray, h);
+        if (t_h < t_end) {
+            return rk_miss(t_end, rk_fetches - before);
+        }
+        return rk_hit(min(t_h, t_max), rk_fetches - before, true);
+    }
+    bool at_end = false;  // the ray is where it leaves the volume (t_end)
+    bool missed = false;
+#else
     if (per_h <= 2.0 * budget) {
         // 1. any point of this ray is within budget of the hit; Kaneko's step from its middle
         float h = rk_height_cone(ray.p0 + 0.5 * t_max * ray.V.xy).x;
         return rk_hit(s * h / a, rk_fetches - before, true);
     }
+#endif
     float floor_h = budget / per_h;  // the shortest step, budget texels along the ray
     // the longest uncovered part solved exactly, in cells: a forced step's whole length
     int solvable = max(RK_SOLVE_CELLS, int(ceil(2.0 * budget)));
@@ -103,7 +133,13 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         while (rk_fetches - before < max_steps) {
             if (mode != 3) {
                 hc = rk_height_cone(P);
+#ifdef RK_SILHOUETTES
+                // the bottom of the volume is under the surface by definition
+                d = (at_end && ray.reaches_bottom)
+                    ? hc.x : hc.x - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
+#else
                 d = hc.x - ray_h;
+#endif
                 t = t_max * ray_h;  // (5) keeps t·V.z = s·H, as in `iterative`
                 if (d >= 0.0) {
                     // under after a step: a bracket; on the surface at the top (h = 1) or at a
@@ -115,7 +151,14 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                 if (mode == 1) {
                     float cover = (h_a - drop_c) - ray_h;  // the part the first cone missed
                     // covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
+#ifdef RK_SILHOUETTES
+                    // the bent ray's rise per unit of H over the part, bounded below by a line
+                    float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * cover;
+                    if (cover > 0.0
+                        && !(hc.y * (-d + cover * rise) > cover * r * (1.0 - hc.y))) {
+#else
                     if (cover > 0.0 && !(hc.y * (-d + cover) > cover * r * (1.0 - hc.y))) {
+#endif
                         if (cover * per_h <= float(solvable)) {
                             solve = true;
                             break;
@@ -127,11 +170,20 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                         P = P_a + back * w;
                         mode = 2;
                         plain = true;
+#ifdef RK_SILHOUETTES
+                        at_end = false;
+#endif
                         continue;
                     }
                 }
             }
             // a point known above the surface, with nothing missed above it: the next step
+#ifdef RK_SILHOUETTES
+            if (at_end) {
+                missed = true;  // where the ray leaves the volume through its top
+                break;
+            }
+#endif
             if (-d < threshold) {
                 done = true;
                 break;
@@ -141,7 +193,19 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             // decoded), 4. the step taken: longer, at least budget texels along the ray; no
             // overrelax where nothing rises anywhere (g = 1): the cone step lands on the highest
             // plane, which the relief may touch
+#ifdef RK_SILHOUETTES
+            if (lift < 0.0) {
+                // concave: the bent ray falls faster; the drop at which it meets the cone
+                float slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * hc.y * a + b * (1.0 - hc.y);
+                float ca = hc.y * a;
+                drop_c = 2.0 * hc.y * gap * a
+                         / (slope + sqrt(slope * slope - 4.0 * lift * gap * ca * ca));
+            } else {
+                drop_c = hc.y * gap * a / (hc.y * a + b * (1.0 - hc.y));
+            }
+#else
             drop_c = hc.y * gap * a / (hc.y * a + b * (1.0 - hc.y));
+#endif
             // after going back: a plain cone step, forced no further than can be solved
             float drop = plain ? max(drop_c, min(floor_h, float(solvable) / per_h))
                                : max(min((hc.y >= 1.0 ? 1.0 : overrelax) * drop_c,
@@ -155,10 +219,18 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             h_a = ray_h;
             P += step * w;          // the paper's update, formula (4)
             ray_h += step * a;      // formula (5)
+#ifdef RK_SILHOUETTES
+            if (ray_h <= h_end) {
+                ray_h = h_end;
+                P = ray.p0 + t_end * ray.V.xy;
+                at_end = true;
+            }
+#else
             if (ray_h <= 0.0) {
                 ray_h = 0.0;
                 P = ray.p0;
             }
+#endif
             mode = 1;
         }
         if (!solve) {
@@ -187,7 +259,11 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                 break;
             }
             float t_s = estimate;
+#ifdef RK_SILHOUETTES
+            d = rk_height_cone(ray.p0 + t_s * ray.V.xy).x - rk_ray_height(ray, t_s) / s;
+#else
             d = rk_height_cone(ray.p0 + t_s * ray.V.xy).x - t_s * a / s;
+#endif
             if (abs(d) < threshold) {
                 estimate = t_s;
                 done = true;
@@ -218,5 +294,12 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         t = clamp(estimate, t_b, min(t_a, top_a));
     }
     // one loop step per fetch, as the CPU kernel counts them
+#ifdef RK_SILHOUETTES
+    if (missed) {
+        return rk_miss(t_end, rk_fetches - before);
+    }
+    return rk_hit(clamp(t, t_end, t_max), rk_fetches - before, done);
+#else
     return rk_hit(clamp(t, 0.0, t_max), rk_fetches - before, done);
+#endif
 }

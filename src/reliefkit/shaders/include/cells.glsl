@@ -5,6 +5,8 @@
 // cancellation-free closed form, then safeguarded Newton steps). One fetch per patch read (the
 // 4 texels of a cell, read with texelFetch: their exact values) from RK_CELL_TEXTURE's red
 // channel (the height map unless a method defines another texture holding the heights).
+// With RK_SILHOUETTES the cell solve takes the ray's bend (reliefkit.methods._silhouette): the
+// bent ray's height t·V.z + q·(t_max − t)² is a quadratic too, so the equation stays one.
 #include "include/ray.glsl"
 #include "include/sampling.glsl"
 
@@ -176,6 +178,13 @@ bool rk_solve_cell(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo,
     float c0 = s * (h00 + a * px + b * py + c * px * py) - t_hi * V.z;
     float c1 = s * (a * bx + b * by + c * (px * by + py * bx)) - V.z;
     float c2 = s * c * bx * by;
+#ifdef RK_SILHOUETTES
+    // the bent ray's extra height q·(T − τ)², T = t_max − t_hi: the equation stays a quadratic
+    float big_t = ray.t_max - t_hi;
+    c0 -= ray.bend * big_t * big_t;
+    c1 += 2.0 * ray.bend * big_t;
+    c2 -= ray.bend;
+#endif
     t = t_lo;
     if (c0 >= 0.0) {
         t = t_hi;

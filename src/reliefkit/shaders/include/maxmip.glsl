@@ -79,6 +79,17 @@ float rk_node_exit(RkRay ray, int level, int ci, int cj, ivec2 step, bool wrap) 
     return max(max(ex, ey), 0.0);
 }
 
+#ifdef RK_SILHOUETTES
+// the same for the bent ray (silhouettes): t_end where it leaves the relief volume inside the node
+float rk_bent_node_exit(RkRay ray, int level, int ci, int cj, ivec2 step, bool wrap) {
+    ivec2 base = textureSize(rk_max_mip, 0);
+    ivec2 size = rk_level_size(level);
+    float ex = rk_axis_exit(cj, level, base.x, size.x, step.x, wrap, ray.p0.x, ray.V.x);
+    float ey = rk_axis_exit(ci, level, base.y, size.y, step.y, wrap, ray.p0.y, ray.V.y);
+    return max(max(ex, ey), ray.t_lo);
+}
+#endif
+
 bool rk_same_node(int level, ivec2 cell, ivec2 other, bool wrap) {
     ivec2 base = textureSize(rk_max_mip, 0);
     ivec2 size = rk_level_size(level);

@@ -64,6 +64,20 @@ float rk_ray_height(RkRay ray, float t) {
     float tau = ray.t_max - t;
     return t * ray.V.z + ray.bend * (tau * tau);
 }
+
+// The largest t at which the bent ray comes down to the height s·m (s·m/V.z on the straight
+// ray); −3e38 where it turns above that height and never comes down to it.
+float rk_plane_crossing(RkRay ray, float m) {
+    if (ray.bend == 0.0) {
+        return ray.s * m / ray.V.z;
+    }
+    float depth = ray.s - ray.s * m;
+    float disc = ray.V.z * ray.V.z - 4.0 * ray.bend * depth;
+    if (disc < 0.0) {
+        return -3.0e38;
+    }
+    return ray.t_max - 2.0 * depth / (ray.V.z + sqrt(disc));
+}
 #endif
 
 RkHit rk_hit(float t, int iterations, bool converged) {
