@@ -21,7 +21,8 @@ def test_compare_on_a_sphere_measures_against_the_curved_truth(tmp_path, capsys)
     captured = capsys.readouterr()
     assert code == 0, captured.err
     assert "curved_truth" in captured.out and "silhouette err" in captured.out
-    assert "iterative_robust does not support silhouettes yet" in captured.err
+    assert "exact does not support silhouettes (the flat ground truth)" in captured.err
+    assert "iterative_robust does not support" not in captured.err
     page = out.with_suffix(".html").read_text()
     assert "silhouette error" in page and page.count("<tr>") == 1 + 4
     with Image.open(out) as grid:
@@ -67,6 +68,22 @@ def test_unknown_surfaces_are_errors(tmp_path, capsys):
     assert main(["render", "--surface", str(tmp_path / "gone.obj"), "-o",
                  str(tmp_path / "x.png"), *TINY]) == 2
     assert "does not exist" in capsys.readouterr().err
-    assert main(["render", "--method", "cone", "--surface", "sphere", "--silhouettes", "true",
+    assert main(["render", "--method", "exact", "--surface", "sphere", "--silhouettes", "true",
                  "-o", str(tmp_path / "x.png"), *TINY]) == 2
-    assert "does not support silhouettes yet" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "does not support silhouettes" in err
+
+
+def test_iterative_robust_silhouettes_default_on_a_sphere(tmp_path, capsys):
+    def left_the_volume(*extra):
+        out = tmp_path / f"ball{len(extra)}.png"
+        assert main(["render", "--surface", "sphere", "--method", "iterative_robust",
+                     "--reference-plane", "bottom", "--aovs", "-o", str(out), *extra,
+                     "--size", "64x48", "--texture-size", "32"]) == 0
+        t = np.load(out.with_suffix(".t.npy"))
+        valid = np.load(out.with_suffix(".valid.npy"))
+        return int(np.count_nonzero(np.isfinite(t) & ~valid))
+
+    assert left_the_volume() > 0  # on by default: rays near the outline miss
+    assert left_the_volume("--silhouettes", "false") == 0
+    capsys.readouterr()

@@ -241,3 +241,30 @@ def test_precompute_and_compile_are_timed_apart(bricks):
     report = registry.prepare("iterative_robust", bricks.height)
     assert seconds["precompute"] == report.seconds  # the data's own build (or load) time
     assert seconds["total"] >= seconds["compile"] + seconds["trace"] + seconds["shade"]
+
+
+def test_iterative_robust_has_silhouettes_by_default_on_a_sphere_only():
+    from scipy import ndimage
+
+    from reliefkit.evaluate.curved import silhouette_error, trace_curved
+
+    material = materials.builtin("bricks", size=32)
+    scene = make_scene(40, 20, width=40, height=40, surface="sphere")
+    s = 0.05
+    default = render(scene, material, "iterative_robust", scale=s, reference="bottom")
+    off = render(scene, material, "iterative_robust", scale=s, reference="bottom",
+                 silhouettes=False)
+    assert default.params["silhouettes"] and not off.params["silhouettes"]
+    truth = trace_curved(scene, material.height, scale=s, reference="bottom").hit
+    # off: the rays meet the mesh and all of them hit (the relief above its outline is cut)
+    assert np.mean(off.mask[off.covered]) >= 0.99
+    # on: the rays meet the top of the relief volume; those near the outline that leave it
+    # without a hit are misses, where the relief does not cover the pixel
+    missed = default.covered & ~default.mask
+    assert missed.sum() >= 10
+    assert np.mean(~truth[missed]) >= 0.9
+    # off the outline every pixel is shown
+    assert default.mask[ndimage.binary_erosion(truth, iterations=2)].all()
+    assert silhouette_error(default.mask, truth) < 0.5 * silhouette_error(off.mask, truth)
+    plane = render(make_scene(40, 20, width=16, height=12), material, "iterative_robust")
+    assert plane.params["silhouettes"] is False and plane.mask[plane.covered].all()
