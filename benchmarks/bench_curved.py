@@ -33,7 +33,7 @@ from reliefkit.render import render
 from reliefkit.scene import Sphere, Torus, generate_rays, make_scene
 
 METHODS = ("steep", "pom", "relief", "secant", "iterative", "parallax", "offset_limiting",
-           "angle_offset")
+           "angle_offset", "cone", "qdm", "maxmip", "iterative_robust")
 TILINGS = (16.0, 8.0, 4.0)
 ANGLES = (30.0, 45.0, 60.0, 75.0, 85.0)
 VIEWS = {"sphere": (30.0, 20.0), "torus": (55.0, 30.0)}

@@ -294,4 +294,5 @@ def test_precompute_and_benchmark_parameters():
         assert fixed_layer_params(name, 17) == {"max_iterations": 17}
         param = next(p for p in rk.get(name).params if p.name == "max_iterations")
         assert (param.minimum, param.maximum) == (1, 4096)
-    assert rk.get("qdm").defaults() == {"max_iterations": 64, "refinement_steps": 10}
+    assert rk.get("qdm").defaults() == {"max_iterations": 64, "refinement_steps": 10,
+                                        "silhouettes": False}
