@@ -175,6 +175,7 @@ def bake(
     albedo: bool = True,
     force: bool = False,
     progress: Progress | None = None,
+    extra_files: Mapping[str, str | bytes] | None = None,
 ) -> Path:
     """Write the textures and the sidecar an engine needs to run ``methods`` on ``source``.
 
@@ -214,6 +215,9 @@ def bake(
         Write the albedo (default True; a bare HeightField has none to write).
     progress : callable, optional
         Called with a label after each step (a progress bar's ``advance``).
+    extra_files : mapping, optional
+        ``{file name: text or bytes}`` written into the folder beside the maps, moved in with
+        them (a shader, a report: ``reliefkit tune --export``); plain names not taken by a map.
 
     Returns
     -------
@@ -248,6 +252,10 @@ def bake(
     if unknown:
         raise ValueError(f"parameters given for {unknown[0]!r}, which is not baked")
     resolved = {name: registry.get(name).resolve(params.get(name, {})) for name in names}
+    extra = dict(extra_files or {})
+    for name in extra:
+        if Path(name).name != name or name in ("", ".", "..", SIDECAR):
+            raise ValueError(f"an extra file of a bake needs a plain file name, got {name!r}")
     target = Path(out_dir)
     parent = target.parent if str(target.parent) else Path(".")
     if not parent.is_dir():
@@ -328,6 +336,11 @@ def bake(
             }
             step(name)
         (staged / SIDECAR).write_text(json.dumps(sidecar, indent=2) + "\n", encoding="utf-8")
+        for name, content in extra.items():
+            if (staged / name).exists():
+                raise ValueError(f"an extra file of a bake is named {name!r}, as a baked map")
+            data = content.encode("utf-8") if isinstance(content, str) else content
+            (staged / name).write_bytes(data)
         os.chmod(staged, 0o777 & ~_umask())
         _replace_folder(staged, target, force)
     finally:

@@ -20,7 +20,7 @@ from .._notes import Note
 #: modules of reliefkit.cli, each with ``add_parser(subparsers)`` setting ``func`` on its parser
 SUBCOMMANDS: tuple[str, ...] = ("methods", "sweep", "results", "report", "claims", "turntable",
                                "survey", "ops", "render", "compare", "materials", "demo",
-                               "export_shader", "view", "bake", "web")
+                               "export_shader", "view", "bake", "web", "tune")
 #: the exit code of a command whose reader closed the pipe (128 + SIGPIPE, as a shell reports)
 BROKEN_PIPE = 141
 

@@ -100,14 +100,18 @@ class WarpBench:
         Azimuth of every view, degrees.
     max_error : float
         A ray is wrong when its hit is more than this many texels from the exact one.
+    reference : {"bottom", "top", "middle"}
+        The reference plane every method is traced with (DESIGN §2; only the local methods
+        depend on it).
     """
 
     def __init__(self, field: HeightField, *, patches: int = 4, side: int = 64, seed: int = 0,
-                 phi: float = 30.0, max_error: float = 1.0) -> None:
+                 phi: float = 30.0, max_error: float = 1.0, reference: str = "bottom") -> None:
         self.field = field
         self.uv = texel_patches(field.shape, patches=patches, side=side, seed=seed)
         self.phi = phi
         self.max_error = max_error
+        self.reference = reference
         self._truth = lru_cache(maxsize=32)(self._trace_truth)
 
     def _trace_truth(self, theta: float, scale: float):
@@ -118,7 +122,8 @@ class WarpBench:
         """One setting of ``method`` at view angle ``theta`` and relief depth ``scale``."""
         view = registry.view_vector(theta, self.phi)
         truth = self._truth(theta, scale)
-        hits = registry.trace(method, self.field, self.uv, view, scale=scale, **params)
+        hits = registry.trace(method, self.field, self.uv, view, scale=scale,
+                              reference=self.reference, **params)
         error = self.field.distance_texels(hits.uv, truth.uv)
         fetches = hits.fetches
         block = float(np.mean([block_max_mean(patch) for patch in fetches]))

@@ -66,10 +66,13 @@ def fronts(bench: WarpBench, theta: float, scale: float,
 
 
 def plot_fronts(cases: Sequence[tuple[str, list[Front]]], path: str | Path, *,
-                columns: int = 3, level: float = 0.01) -> Path:
-    """One panel per case (its title, its fronts): share > 1 texel against block-max fetches.
+                columns: int = 3, level: float = 0.01, max_error: float = 1.0,
+                marks: Sequence[Cost | None] | None = None) -> Path:
+    """One panel per case (its title, its fronts): share > ``max_error`` texels against
+    block-max fetches.
 
-    The horizontal line marks ``level`` (DESIGN §4's 1 %). Written atomically as PNG or SVG.
+    The horizontal line marks ``level`` (DESIGN §4's 1 %); ``marks`` (one per case, or None)
+    rings a chosen point of each panel. Written atomically as PNG or SVG.
     """
     import matplotlib
 
@@ -83,30 +86,42 @@ def plot_fronts(cases: Sequence[tuple[str, list[Front]]], path: str | Path, *,
     rows = -(-len(cases) // columns)
     figure, axes = plt.subplots(rows, min(columns, len(cases)), squeeze=False,
                                 figsize=(4.2 * min(columns, len(cases)), 3.4 * rows))
-    colours = plt.get_cmap("tab10")
-    order = list(FRONT_PARAMS)
-    for ax, (title, case_fronts) in zip(axes.flat, cases, strict=False):
+    from .. import methods as registry
+
+    order = [*FRONT_PARAMS, *(m for m in registry.names() if m not in FRONT_PARAMS)]
+
+    def colours(k: int):  # the peers keep tab10's colours; further methods take Dark2's
+        return plt.get_cmap("tab10")(k) if k < 10 else plt.get_cmap("Dark2")((k - 10) % 8)
+
+    texels = f"{max_error:g} texel" + ("" if max_error == 1 else "s")
+    for k, (ax, (title, case_fronts)) in enumerate(zip(axes.flat, cases, strict=False)):
         for f in case_fronts:
             x = [c.fetches_block_max for c in f.points]
             y = [max(c.share_over, 1e-5) for c in f.points]
             own = f.method == "iterative_robust"
             ax.plot(x, y, marker="o" if own else ".", lw=2.2 if own else 1.2,
-                    color="black" if own else colours(order.index(f.method) % 10),
+                    color="black" if own else colours(order.index(f.method)),
                     label=f"{f.method} ({f.param})")
+        mark = marks[k] if marks is not None and k < len(marks) else None
+        if mark is not None:
+            ax.plot([mark.fetches_block_max], [max(mark.share_over, 1e-5)], marker="o", ms=13,
+                    mfc="none", mec="red", mew=1.6, ls="none", label="the pick")
         ax.axhline(level, color="grey", lw=0.8, ls="--")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_ylim(5e-6, 1.2)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("block-max fetches (8×4)", fontsize=8)
-        ax.set_ylabel("share > 1 texel (0 at the bottom)", fontsize=8)
+        ax.set_ylabel(f"share > {texels} (0 at the bottom)", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(True, which="both", alpha=0.25)
     for ax in list(axes.flat)[len(cases):]:
         ax.axis("off")
     handles, labels = axes.flat[0].get_legend_handles_labels()
     figure.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=8)
-    figure.tight_layout(rect=(0, 0.06 + 0.02 * (len(labels) > 4), 1, 1))
+    legend_rows = -(-len(labels) // 4)
+    # the legend's height (inches) kept clear below the panels
+    figure.tight_layout(rect=(0, (0.2 + 0.19 * legend_rows) / figure.get_figheight(), 1, 1))
     path = Path(path)
     with atomic_path(path) as tmp:
         figure.savefig(tmp, dpi=110, format=path.suffix.lstrip(".") or "png")

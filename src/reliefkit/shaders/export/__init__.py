@@ -15,8 +15,9 @@ A target is a name and a writer function in :data:`TARGETS`; :func:`register_tar
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from . import glsl, hlsl, msl, threejs, wgsl
 from .ascii import to_ascii
@@ -36,7 +37,8 @@ class Target:
     summary : str
         One line for ``--help``: the API or engine it is for.
     write : callable
-        ``write(method, *, depth_map=False) -> str``, the file's text.
+        ``write(method, *, depth_map=False, params=None) -> str``, the file's text
+        (``params``: what ``rk_<method>_defaults`` passes; it is only passed when given).
     suffix : str
         The usual file extension of its output.
     """
@@ -70,7 +72,8 @@ for _target in (
     register_target(_target)
 
 
-def export(method: str, target: str = "glsl330", *, depth_map: bool = False) -> str:
+def export(method: str, target: str = "glsl330", *, depth_map: bool = False,
+           params: Mapping[str, Any] | None = None) -> str:
     """The standalone source of ``method`` for ``target`` (see :data:`TARGETS`).
 
     Parameters
@@ -82,6 +85,9 @@ def export(method: str, target: str = "glsl330", *, depth_map: bool = False) -> 
         ``threejs``...
     depth_map : bool
         Read the texture as a depth map (1 = deepest) instead of a height map.
+    params : mapping, optional
+        Parameter values for ``rk_<method>_defaults`` to pass instead of the registered
+        defaults (validated by the registry; the header lists them): ``reliefkit tune``'s.
 
     Returns
     -------
@@ -107,4 +113,7 @@ def export(method: str, target: str = "glsl330", *, depth_map: bool = False) -> 
     if target not in TARGETS:
         raise ValueError(f"target must be one of {', '.join(TARGETS)}; got {target!r}")
     check(method)
-    return to_ascii(TARGETS[target].write(method, depth_map=depth_map))
+    from ... import methods as registry
+
+    extra = {} if params is None else {"params": registry.get(method).resolve(params)}
+    return to_ascii(TARGETS[target].write(method, depth_map=depth_map, **extra))

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 from . import header
 from .source import library, resources
 
@@ -33,22 +36,26 @@ def _usage(method: str) -> list[str]:
     ]
 
 
-def write(method: str, target: str, *, depth_map: bool = False) -> str:
+def write(method: str, target: str, *, depth_map: bool = False,
+          params: Mapping[str, Any] | None = None) -> str:
     """``method`` as a GLSL snippet (no ``#version`` line, so it can be pasted) for ``target``."""
     version, dialect = _DIALECTS[target]
-    glsl = library(method, depth_map=depth_map)
+    glsl = library(method, depth_map=depth_map, params=params)
     found = resources(glsl)
     lines = header.block(
         method, target_line=f"Target: {dialect}; written for `{version}`.",
         depth_map=depth_map, found=found,
         declared={r.name: f"uniform {r.glsl_type} {r.name}" for r in found},
-        signatures=header.api(glsl, method), usage=_usage(method), sampling=_sampling(method))
+        signatures=header.api(glsl, method), usage=_usage(method), sampling=_sampling(method),
+        params=params)
     return header.comment(lines) + "\n" + glsl
 
 
-def write_glsl330(method: str, *, depth_map: bool = False) -> str:
-    return write(method, "glsl330", depth_map=depth_map)
+def write_glsl330(method: str, *, depth_map: bool = False,
+                  params: Mapping[str, Any] | None = None) -> str:
+    return write(method, "glsl330", depth_map=depth_map, params=params)
 
 
-def write_gles300(method: str, *, depth_map: bool = False) -> str:
-    return write(method, "gles300", depth_map=depth_map)
+def write_gles300(method: str, *, depth_map: bool = False,
+                  params: Mapping[str, Any] | None = None) -> str:
+    return write(method, "gles300", depth_map=depth_map, params=params)

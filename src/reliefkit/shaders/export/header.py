@@ -10,7 +10,8 @@ layout changes, those two tables are the one place to update.
 from __future__ import annotations
 
 import textwrap
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 from .. import glsl_literal
 from .source import Resource
@@ -131,16 +132,27 @@ def resource_lines(method: str, found: Sequence[Resource],
 
 def block(method: str, *, target_line: str, depth_map: bool, found: Sequence[Resource],
           declared: dict[str, str], signatures: Iterable[str], usage: Iterable[str],
-          sampling: Iterable[str], fetch_count: bool = False) -> list[str]:
+          sampling: Iterable[str], fetch_count: bool = False,
+          params: Mapping[str, Any] | None = None) -> list[str]:
     """The header's lines (without comment markers), ASCII conversion left to the caller.
 
-    ``fetch_count``: the export keeps the fetch counter (:func:`.source.library`).
+    ``fetch_count``: the export keeps the fetch counter (:func:`.source.library`); ``params``:
+    the values ``rk_<method>_defaults`` passes where they are not the registered defaults.
     """
     from ... import __version__
     from ... import methods as registry
 
     spec = registry.get(method)
-    params = [f"- {p.name} = {glsl_literal(p.default)}: {p.doc}" for p in spec.params]
+    values = spec.resolve(params or {})
+    changed = any(values[p.name] != p.default for p in spec.params)
+    lines = []
+    for p in spec.params:
+        was = (f" (reliefkit's default {glsl_literal(p.default)})"
+               if values[p.name] != p.default else "")
+        lines.append(f"- {p.name} = {glsl_literal(values[p.name])}{was}: {p.doc}")
+    title = (f"Parameters (rk_{method}_defaults passes these; given to the export, e.g. tuned "
+             "by `reliefkit tune`):" if changed
+             else f"Parameters and their defaults (rk_{method}_defaults passes these):")
     return [
         f"reliefkit {__version__}: `{method}` ({spec.kind}), {spec.summary}.",
         f"Reference: {spec.reference}.",
@@ -156,8 +168,8 @@ def block(method: str, *, target_line: str, depth_map: bool, found: Sequence[Res
         "Functions (callable by name):",
         *(f"    {line}" for line in signatures),
         "",
-        f"Parameters and their defaults (rk_{method}_defaults passes these):",
-        *(params or ["- (none)"]),
+        title,
+        *(lines or ["- (none)"]),
         "",
         *usage,
     ]

@@ -10,6 +10,8 @@ are put under one ``#ifndef RK_NO_RESOURCE_DECLARATIONS`` for engines that decla
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
+from typing import Any
 
 from . import header, tools
 from .source import compiled, drop_stub
@@ -52,9 +54,10 @@ def _resource_block(text: str) -> str:
     return re.sub(r"\n{3,}", "\n\n", text[:first] + guarded + body)
 
 
-def write(method: str, *, depth_map: bool = False) -> str:
+def write(method: str, *, depth_map: bool = False,
+          params: Mapping[str, Any] | None = None) -> str:
     """``method`` as HLSL functions (no entry point) with their textures and uniforms."""
-    source = compiled(method, depth_map=depth_map)
+    source = compiled(method, depth_map=depth_map, params=params)
     found, what = source.found, source.what
     text = tools.spirv_cross(tools.spirv(source.program, what=what),
                              ["--hlsl", "--shader-model", SHADER_MODEL], what=what)
@@ -77,7 +80,7 @@ def write(method: str, *, depth_map: bool = False) -> str:
                      "(Direct3D 11/12, Unity, Unreal), translated from reliefkit's GLSL by "
                      f"glslang {tools.version('glslangValidator')} (SPIR-V) and SPIRV-Cross "
                      f"({tools.version('spirv-cross')})."),
-        depth_map=depth_map, found=found, declared=declared,
+        depth_map=depth_map, found=found, declared=declared, params=params,
         signatures=header.api(text, method), usage=_usage(method), sampling=sampling)
     alias = (f"\n// Unity's Custom Function node calls the function's name with _float\n"
              f"#define rk_{method}_uv_float rk_{method}_uv\n")

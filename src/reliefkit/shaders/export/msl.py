@@ -9,6 +9,8 @@ samplers are renamed ``<texture>_sampler``.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
+from typing import Any
 
 from . import header, tools
 from .source import compiled, drop_stub
@@ -42,9 +44,10 @@ def _parameter(text: str, name: str) -> str | None:
     return " ".join(match.group(1).split()) if match else None
 
 
-def write(method: str, *, depth_map: bool = False) -> str:
+def write(method: str, *, depth_map: bool = False,
+          params: Mapping[str, Any] | None = None) -> str:
     """``method`` as MSL functions (no entry point)."""
-    source = compiled(method, depth_map=depth_map)
+    source = compiled(method, depth_map=depth_map, params=params)
     found, what = source.found, source.what
     text = tools.spirv_cross(tools.spirv(source.program, what=what),
                              ["--msl", "--msl-version", MSL_VERSION], what=what)
@@ -65,6 +68,6 @@ def write(method: str, *, depth_map: bool = False) -> str:
         target_line=("Target: Metal Shading Language 2.0 and up (macOS, iOS), translated from "
                      f"reliefkit's GLSL by glslang {tools.version('glslangValidator')} (SPIR-V) "
                      f"and SPIRV-Cross ({tools.version('spirv-cross')})."),
-        depth_map=depth_map, found=found, declared=declared,
+        depth_map=depth_map, found=found, declared=declared, params=params,
         signatures=header.api(text, method), usage=_usage(method), sampling=sampling)
     return header.comment(lines) + "\n" + text

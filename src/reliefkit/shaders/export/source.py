@@ -12,7 +12,9 @@ everything but that entry point.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from .. import expand, glsl_literal, has_method
 from .ascii import to_ascii
@@ -90,17 +92,21 @@ def check(method: str) -> None:
         raise ValueError(f"method {method!r} has no shader")
 
 
-def library(method: str, *, depth_map: bool = False, fetch_count: bool = False) -> str:
+def library(method: str, *, depth_map: bool = False, fetch_count: bool = False,
+            params: Mapping[str, Any] | None = None) -> str:
     """The method's GLSL function, its includes and both wrappers (no ``#version`` line).
 
     ``fetch_count`` keeps the fetch counter ``rk_fetches`` (the three.js module's heat map
-    reads it); an engine has no use for it, so it is compiled out by default.
+    reads it); an engine has no use for it, so it is compiled out by default. ``params``
+    (validated by the registry) are what ``rk_<method>_defaults`` passes instead of the
+    registered defaults (``reliefkit tune`` fills in the tuned ones).
     """
     from ... import methods as registry
 
     check(method)
     spec = registry.get(method)
-    arguments = ", ".join(["ray", *(glsl_literal(p.default) for p in spec.params)])
+    values = spec.resolve(params or {})
+    arguments = ", ".join(["ray", *(glsl_literal(values[p.name]) for p in spec.params)])
     defines = ("" if fetch_count else "#define RK_NO_FETCH_COUNT\n") + (
         "#define RK_DEPTH_MAP\n" if depth_map else "")
     return (defines + "\n" + expand(f"{method}.glsl")
@@ -125,11 +131,12 @@ class Compiled:
     what: str  # the shader's name in error messages
 
 
-def compiled(method: str, *, depth_map: bool = False) -> Compiled:
+def compiled(method: str, *, depth_map: bool = False,
+             params: Mapping[str, Any] | None = None) -> Compiled:
     """:class:`Compiled` for ``method``: the reads listed are those left after preprocessing."""
     from . import tools
 
-    glsl = library(method, depth_map=depth_map)
+    glsl = library(method, depth_map=depth_map, params=params)
     whole = program(method, glsl)
     what = f"{method}'s shader"
     return Compiled(glsl, whole, resources(tools.preprocess(whole, what=what)), what)

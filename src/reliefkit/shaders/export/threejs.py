@@ -11,6 +11,8 @@ comment block is the one every export opens with (:mod:`.header`), with three.js
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
+from typing import Any
 
 from .. import method_glue, read
 from . import header
@@ -67,9 +69,9 @@ def _usage(method: str) -> list[str]:
     ]
 
 
-def glsl(method: str) -> str:
+def glsl(method: str, params: Mapping[str, Any] | None = None) -> str:
     """The GLSL the module carries: the export library with its fetch counter, and the glue."""
-    return library(method, fetch_count=True) + method_glue(method)
+    return library(method, fetch_count=True, params=params) + method_glue(method)
 
 
 def package_versions() -> dict[str, str]:
@@ -80,8 +82,12 @@ def package_versions() -> dict[str, str]:
     return json.loads(text)
 
 
-def write(method: str, *, depth_map: bool = False) -> str:
+def write(method: str, *, depth_map: bool = False,
+          params: Mapping[str, Any] | None = None) -> str:
     """The ES module of ``method`` for three.js (see the module docstring).
+
+    ``params`` are what ``rk_<method>_defaults`` passes; the materials' uniforms take the bake's
+    values.
 
     ``ValueError`` with ``depth_map``: the module reads a bake, which converts depth maps.
 
@@ -96,7 +102,7 @@ def write(method: str, *, depth_map: bool = False) -> str:
         raise ValueError("--depth-map does not apply to threejs: the module reads a bake, "
                          "which converts depth maps (reliefkit bake --depth-map)")
     spec = registry.get(method)
-    source = library(method, fetch_count=True)
+    source = library(method, fetch_count=True, params=params)
     found = resources(source)
     versions = package_versions()
     lines = header.block(
@@ -109,13 +115,13 @@ def write(method: str, *, depth_map: bool = False) -> str:
         declared={r.name: f"uniform {r.glsl_type} {r.name}, set by reliefUniforms"
                   for r in found},
         signatures=header.api(source, method), usage=_usage(method),
-        sampling=_three_lines(method), fetch_count=True)
-    params = [{"name": p.name, "default": p.default, "type": p.type.__name__,
-               "minimum": p.minimum, "maximum": p.maximum, "doc": p.doc} for p in spec.params]
+        sampling=_three_lines(method), fetch_count=True, params=params)
+    described = [{"name": p.name, "default": p.default, "type": p.type.__name__,
+                  "minimum": p.minimum, "maximum": p.maximum, "doc": p.doc} for p in spec.params]
     info = {"name": method, "kind": spec.kind, "summary": spec.summary,
-            "reference": spec.reference, "params": params}
+            "reference": spec.reference, "params": described}
     return (header.comment(lines) + "\n"
             + f"export const METHOD = {json.dumps(info, indent=2)};\n\n"
             + f"// the method's GLSL (reliefkit's {method}.glsl, includes resolved)\n"
-            + f"export const GLSL = {json.dumps(glsl(method))};\n\n"
+            + f"export const GLSL = {json.dumps(glsl(method, params))};\n\n"
             + read("js/threejs_runtime.js"))

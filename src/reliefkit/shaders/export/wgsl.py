@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import itertools
 import re
+from collections.abc import Mapping
+from typing import Any
 
 from . import header, tools
 from .source import COMMENT, compiled, drop_stub, program
@@ -70,9 +72,10 @@ def _usage(method: str) -> list[str]:
     ]
 
 
-def write(method: str, *, depth_map: bool = False) -> str:
+def write(method: str, *, depth_map: bool = False,
+          params: Mapping[str, Any] | None = None) -> str:
     """``method`` as WGSL functions (no entry point), validated by naga."""
-    source = compiled(method, depth_map=depth_map)
+    source = compiled(method, depth_map=depth_map, params=params)
     found, what = source.found, source.what
     text = drop_stub(tools.naga("glsl-to-wgsl", program(method, vulkan(source.glsl)), what=what))
     tools.naga("validate-wgsl", text, what=f"the WGSL of {what}")
@@ -89,6 +92,6 @@ def write(method: str, *, depth_map: bool = False) -> str:
         method,
         target_line=("Target: WGSL (WebGPU), translated from reliefkit's GLSL and validated by "
                      f"{tools.version('naga')}."),
-        depth_map=depth_map, found=found, declared=declared,
+        depth_map=depth_map, found=found, declared=declared, params=params,
         signatures=header.api(text, method), usage=_usage(method), sampling=sampling)
     return header.comment(lines) + "\n" + text
