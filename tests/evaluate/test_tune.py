@@ -175,12 +175,14 @@ def test_one_layer_fewer_than_a_band_needs_misses_somewhere_in_the_band(bricks, 
                        for theta in result.band.angles), (result.band.label, method, n)
 
 
-def test_the_adaptive_pair_runs_each_angle_at_its_mix_count(bricks, tuned):
-    adaptive = [s for s in tuned.whole.measured if s.setting.adaptive]
-    assert {s.method for s in adaptive} == {"pom", "secant"}
-    for summary in adaptive:
+def test_each_adaptive_pair_runs_each_angle_at_its_mix_count(bricks, tuned):
+    for result in (*tuned.bands, tuned.whole):
+        adaptive = [s for s in result.meeting if s.setting.adaptive]
+        assert {s.method for s in adaptive} == {"pom", "secant"}, result.band.label
+    adaptive = {s.setting: s for r in (*tuned.bands, tuned.whole) for s in r.measured
+                if s.setting.adaptive}
+    for summary in adaptive.values():
         p = summary.setting.params
-        assert summary.share_worst <= 0.01  # verified at every angle
         for theta, cost in zip(summary.angles, summary.costs, strict=True):
             v_h = float(rk.view_vector(theta, 30.0)[2])
             n = max(math.floor(p["n_max"] + (p["n_min"] - p["n_max"]) * v_h + 0.5), 1)

@@ -42,9 +42,9 @@ def add_parser(sub) -> None:
         "n = mix(n_max, n_min, V_h), derived from the per-angle layer counts and verified) "
         "that does so over the whole range: the shader to export. Prints each band's pick and "
         "runners-up with their measured error and cost, and one line saying why the pick won. "
-        "Seeded rays: the same map gives the same answer. A 1024x1024 map takes about 30 s "
-        "at the defaults on 2 cores (more the first time: the cone maps are built once, then "
-        "cached). See docs/tune.md.",
+        "Seeded rays: the same map gives the same answer. A 1024x1024 map took 11-16 s at the "
+        "defaults on 2 idle cores, 33-40 s on 2 busy ones (a little more the first time: its "
+        "cone maps are built, then cached). See docs/tune.md.",
         epilog="example: reliefkit tune my_height.png --scale 0.05 --max-error 1 --angles 0:85 "
         "--export tuned --target hlsl --plot fronts.png",
     )
@@ -140,10 +140,11 @@ def _check_export(args: argparse.Namespace) -> None:
         raise CLIError(f"output folder {str(folder)!r} is not empty (use --force to replace it)")
 
 
-def _band_table(result: tuning.BandResult, max_error: float) -> Table:
+def _band_table(result: tuning.BandResult, max_error: float, *, whole: bool = False) -> Table:
     angles = ", ".join(f"{a:g}" for a in result.band.angles)
-    table = Table(title=f"θ {result.band.label} (measured at {angles}°)", box=box.SIMPLE_HEAD,
-                  title_justify="left")
+    what = ": one setting for the whole range, the shader to export" if whole else ""
+    table = Table(title=f"θ {result.band.label}{what} (measured at {angles}°)",
+                  box=box.SIMPLE_HEAD, title_justify="left")
     for name in ("method", "setting", f"> {max_error:g}\ntx", "p95\ntx", "mean\nfetch",
                  "block\nmax", "×\npick"):
         table.add_column(name, justify="left" if name in ("method", "setting") else "right")
@@ -201,8 +202,10 @@ def run(args: argparse.Namespace) -> int:
           f"pixels more than {texels} off exact, at every angle; {result.rays} rays per angle, "
           f"azimuth {args.azimuth:g}°", flush=True)
     console = table_console()
-    for band in (*result.bands, result.whole) if len(result.bands) > 1 else result.bands:
+    for band in result.bands:
         console.print(_band_table(band, args.max_error))
+    if len(result.bands) > 1:
+        console.print(_band_table(result.whole, args.max_error, whole=True))
     print(f"pick: {result.why()}", flush=True)
     print(f"tuned in {seconds:.0f} s", file=sys.stderr)
     if args.export is not None:

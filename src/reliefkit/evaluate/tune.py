@@ -14,14 +14,15 @@ whole range is tuned the same way, for the one shader to export.
 How each method's settings are searched:
 
 - a fixed count (``layers`` of the linear searches, ``cone_steps``, the ``max_iterations`` of
-  ``qdm`` and ``maxmip``): the smallest count that reaches the share at each angle, by
-  bisection (:func:`~reliefkit.evaluate.cost.cheapest`); a band's count is the largest of its
-  angles', verified at every angle of the band and raised (bisection) where one misses; the
-  count of every band is measured at every angle, so each band also sees the others';
-- the linear searches also as an engine runs them, ``n = round(mix(n_max, n_min, V_h))``: the
-  integer pair whose counts meet every angle's bisected minimum with the fewest layers summed
-  over the angles, verified at every angle (an angle that misses gets one more layer, and the
-  pair is solved again);
+  ``qdm`` and ``maxmip``): the smallest count that reaches the share at each angle, bracketed
+  from the previous angle's and bisected (:func:`smallest_count`); a band's count is the
+  largest of its angles', verified at every angle of the band and raised (bisection) where one
+  misses; the count of every band is measured at every angle, so each band also sees the
+  others';
+- the linear searches also as an engine runs them, ``n = round(mix(n_max, n_min, V_h))``: for
+  each band and for the whole range, the integer pair whose counts meet each of its angles'
+  smallest count with the fewest layers summed over those angles, verified at each of them (an
+  angle that misses gets one more layer, and the pair is solved again);
 - ``iterative_robust``: each error budget given (texels), at every angle;
 - ``iterative``: the counts of :data:`ITERATIVE_COUNTS` (its error does not fall steadily as
   the count grows, so there is nothing to bisect);
@@ -56,8 +57,9 @@ __all__ = ["ANGLES", "BAND_CUTS", "MAX_ANGLE", "RAYS", "TUNE_FILE", "Band", "Ban
 
 #: the default view-angle range
 ANGLES = "0:85"
-#: rays per measured angle: patches of :data:`PATCH_SIDE`² rays one texel apart
-RAYS = 32768
+#: rays per measured angle: patches of :data:`PATCH_SIDE`² rays one texel apart (4 patches,
+#: as DESIGN §4's target is measured: WarpBench's defaults)
+RAYS = 16384
 PATCH_SIDE = 64
 #: the counts the paper's ``iterative`` is measured at
 ITERATIVE_COUNTS: tuple[int, ...] = (1, 2, 4, 8, 16, 32, 64)
@@ -201,7 +203,8 @@ def smallest_count(book: _Book, method: str, param: str, theta: float, share: fl
 
 def _search_counts(book: _Book, method: str, angles: Sequence[float], bands: Sequence[Band],
                    share: float, tick: Progress) -> None:
-    """The smallest count at each angle, then each band's count, then an adaptive pair."""
+    """The smallest count at each angle, then each band's count, then each band's adaptive
+    pair (the whole range is one of ``bands``)."""
     param, limit = COUNT_PARAMS[method], count_limit(method)
     required: dict[float, int | None] = {}
     hint = 1
@@ -221,10 +224,13 @@ def _search_counts(book: _Book, method: str, angles: Sequence[float], bands: Seq
     for n in sorted(counts):
         for theta in angles:
             book.cost(Setting.of(method, {param: n}), theta)
-    names = {p.name for p in registry.get(method).params}
-    if set(ADAPTIVE) <= names and None not in required.values():
-        _search_adaptive(book, method, {a: int(n or 0) for a, n in required.items()}, limit,
-                         share)
+    if not set(ADAPTIVE) <= {p.name for p in registry.get(method).params}:
+        return
+    for band in bands:  # each band's own pair, as an engine would set it for those angles
+        need = {a: required[a] for a in band.angles}
+        if len(need) > 1 and None not in need.values():
+            _search_adaptive(book, method, {a: int(n or 0) for a, n in need.items()}, limit,
+                             share)
 
 
 def _search_adaptive(book: _Book, method: str, required: dict[float, int], limit: int,
