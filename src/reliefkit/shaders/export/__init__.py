@@ -100,7 +100,8 @@ def export(method: str, target: str = "glsl330", *, depth_map: bool = False,
     Raises
     ------
     ValueError
-        An unknown method or target, a method without a shader, or a compiler that rejects it.
+        An unknown method or target, a method without a shader, ``silhouettes=true`` (the
+        exported shaders are the flat tangent-space methods), or a compiler that rejects it.
     OSError
         A compiler the target needs is not installed.
 
@@ -115,5 +116,10 @@ def export(method: str, target: str = "glsl330", *, depth_map: bool = False,
     check(method)
     from ... import methods as registry
 
-    extra = {} if params is None else {"params": registry.get(method).resolve(params)}
+    resolved = None if params is None else registry.get(method).resolve(params)
+    if resolved is not None and resolved.get("silhouettes"):
+        raise ValueError(f"{method}: silhouettes=true needs the bent ray of reliefkit's curved "
+                         "renderer (RK_SILHOUETTES), which an export does not write; export "
+                         "with silhouettes=false")
+    extra = {} if resolved is None else {"params": resolved}
     return to_ascii(TARGETS[target].write(method, depth_map=depth_map, **extra))

@@ -149,7 +149,10 @@ def block(method: str, *, target_line: str, depth_map: bool, found: Sequence[Res
     for p in spec.params:
         was = (f" (reliefkit's default {glsl_literal(p.default)})"
                if values[p.name] != p.default else "")
-        lines.append(f"- {p.name} = {glsl_literal(values[p.name])}{was}: {p.doc}")
+        note = (" (this export is compiled without RK_SILHOUETTES, so the flat method runs "
+                "whatever is passed; the curved renderer's bent ray is reliefkit's own)"
+                if p.name == "silhouettes" else "")
+        lines.append(f"- {p.name} = {glsl_literal(values[p.name])}{was}: {p.doc}{note}")
     title = (f"Parameters (rk_{method}_defaults passes these; given to the export, e.g. tuned "
              "by `reliefkit tune`):" if changed
              else f"Parameters and their defaults (rk_{method}_defaults passes these):")
