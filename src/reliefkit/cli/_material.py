@@ -46,6 +46,17 @@ def add_material_options(parser: argparse.ArgumentParser) -> None:
                        f"more than {DEEP_SCALE:g} is accepted with a warning")
 
 
+def add_map_options(parser: argparse.ArgumentParser, *, texture_size: int = 512) -> None:
+    """The options of a command that takes its height map as ``MAP`` (``bake``, ``tune``,
+    ``web``): a built-in's resolution, a depth map, the addressing."""
+    parser.add_argument("--texture-size", type=int, default=texture_size, metavar="N",
+                        help=f"resolution of a built-in material (default {texture_size})")
+    parser.add_argument("--depth-map", action="store_true",
+                        help="the image is a depth map (1 = deepest): h = 1 - d")
+    parser.add_argument("--addressing", choices=("wrap", "clamp"), default="wrap",
+                        help="texture addressing of the height map (default wrap)")
+
+
 def material_label(spec: str) -> str:
     """A file-name-friendly name of ``--material``: the built-in's name, or the file's stem."""
     from .. import materials

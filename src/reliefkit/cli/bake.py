@@ -11,7 +11,7 @@ from ..bake import bake, shader_methods, steps
 from ..methods.rays import REFERENCE_PLANES
 from . import CLIError
 from ._common import add_param_options, params_by_method, progress_bar
-from ._material import MIN_SIDE, READ_ERRORS
+from ._material import MIN_SIDE, READ_ERRORS, add_map_options
 
 
 def add_parser(sub) -> None:
@@ -43,12 +43,7 @@ def add_parser(sub) -> None:
                         "sidecar (default bottom)")
     parser.add_argument("--normal-convention", choices=("opengl", "directx"), default="opengl",
                         help="normal map green = +v (opengl, default) or -v (directx)")
-    parser.add_argument("--depth-map", action="store_true",
-                        help="the image is a depth map (1 = deepest): h = 1 - d")
-    parser.add_argument("--addressing", choices=("wrap", "clamp"), default="wrap",
-                        help="texture addressing of the height map (default wrap)")
-    parser.add_argument("--texture-size", type=int, default=512, metavar="N",
-                        help="resolution of a built-in material (default 512)")
+    add_map_options(parser)
     parser.add_argument("--force", action="store_true",
                         help="replace DIR if it exists and is not empty")
     add_param_options(parser)

@@ -21,6 +21,7 @@ from ..methods.rays import REFERENCE_PLANES
 from ..shaders.export import TARGETS
 from . import CLIError
 from ._common import check_output, prepare_method, progress_bar
+from ._material import add_map_options
 from .bake import _source
 from .compare import table_console
 
@@ -93,12 +94,7 @@ def add_parser(sub) -> None:
                         "recommendation as JSON")
     parser.add_argument("--plot", metavar="FILE",
                         help="plot the error-cost fronts of every band (.png or .svg)")
-    parser.add_argument("--texture-size", type=int, default=512, metavar="N",
-                        help="resolution of a built-in material (default 512)")
-    parser.add_argument("--depth-map", action="store_true",
-                        help="the image is a depth map (1 = deepest): h = 1 - d")
-    parser.add_argument("--addressing", choices=("wrap", "clamp"), default="wrap",
-                        help="texture addressing of the height map (default wrap)")
+    add_map_options(parser)
     parser.add_argument("--force", action="store_true",
                         help="overwrite --json and --plot files and replace a non-empty --export "
                         "folder")

@@ -8,6 +8,7 @@ import webbrowser
 
 from .. import materials
 from . import CLIError
+from ._material import add_map_options
 from .bake import _source
 
 
@@ -28,12 +29,7 @@ def add_parser(sub) -> None:
                         help="port to listen on (default: a free one)")
     parser.add_argument("--scale", type=float, default=None, metavar="S",
                         help="relief depth s in texture units (default: the material's)")
-    parser.add_argument("--texture-size", type=int, default=256, metavar="N",
-                        help="resolution of a built-in material (default 256)")
-    parser.add_argument("--depth-map", action="store_true",
-                        help="the image is a depth map (1 = deepest): h = 1 - d")
-    parser.add_argument("--addressing", choices=("wrap", "clamp"), default="wrap",
-                        help="texture addressing of the height map (default wrap)")
+    add_map_options(parser, texture_size=256)
     parser.add_argument("--open", action="store_true", help="open the page in a browser")
     parser.set_defaults(func=run)
 
