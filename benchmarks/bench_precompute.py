@@ -46,7 +46,7 @@ def main() -> None:
     method = registry.get(args.method)
     if method.prepare is None:
         raise SystemExit(f"{args.method} precomputes nothing")
-    params = method.defaults()
+    params = registry.data_params(method.defaults())  # what the maps depend on
     # compile the kernels outside the timing (an installed package has them cached)
     with tempfile.TemporaryDirectory() as cache:
         os.environ["XDG_CACHE_HOME"] = cache

@@ -134,8 +134,9 @@ def test_target_benchmark_smoke_and_resume(tmp_path):
     assert (tmp_path / "target.md").read_text() == table
 
 
-def test_precompute_benchmark_smoke(tmp_path):
+@pytest.mark.parametrize("method", ["iterative_robust", "cone"])
+def test_precompute_benchmark_smoke(tmp_path, method):
     done = _run("bench_precompute.py", "--sizes", "64", "--repeats", "1", "--material", "sine",
-                cwd=tmp_path)
+                "--method", method, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert "iterative_robust" in done.stdout and " 64²" in done.stdout
+    assert method in done.stdout and " 64²" in done.stdout

@@ -157,14 +157,14 @@ def names() -> list[str]:
 _PREPARED: dict[tuple[str, str, tuple[Any, ...]], tuple[Any, Precompute]] = {}
 
 
-def _data_params(params: Mapping[str, Any]) -> dict[str, Any]:
+def data_params(params: Mapping[str, Any]) -> dict[str, Any]:
     """The parameters precomputed data may depend on: all but ``silhouettes`` (a property of
     the rays, not of the field)."""
     return {k: v for k, v in params.items() if k != SILHOUETTES}
 
 
 def _key(method: Method, field: HeightField, params: Mapping[str, Any]) -> tuple:
-    return (method.name, field.content_hash, tuple(sorted(_data_params(params).items())))
+    return (method.name, field.content_hash, tuple(sorted(data_params(params).items())))
 
 
 def prepared_data(method: Method, field: HeightField,
@@ -176,7 +176,7 @@ def prepared_data(method: Method, field: HeightField,
     if key not in _PREPARED:
         if len(_PREPARED) > 32:
             _PREPARED.clear()
-        _PREPARED[key] = method.prepare(field, **_data_params(params))
+        _PREPARED[key] = method.prepare(field, **data_params(params))
     return _PREPARED[key]
 
 
