@@ -108,6 +108,17 @@ def volume_exit(vh, s, t_max, q):
 
 
 @device
+def ray_volume(vh, s, t_max, q, silhouettes):
+    """``(t_end, reaches_bottom, q)``: where a ray leaves the relief volume and the bend it
+    follows — with ``silhouettes`` those of :func:`volume_exit`, else the flat ray's (its
+    bottom, ``t = 0``, and no bend)."""
+    if silhouettes:
+        t_end, bottom = volume_exit(vh, s, t_max, q)
+        return t_end, bottom, q
+    return 0.0, True, 0.0
+
+
+@device
 def plane_crossing(m, vh, s, t_max, q):
     """The largest ``t`` at which the bent ray comes down to the height ``s·m`` (``m ≤ 1``).
 

@@ -46,7 +46,7 @@ import numpy as np
 from .._numba import kernel, prange
 from ..materials.maxmip import max_mip, node_max
 from ._quadtree import columns, locate, node_exit, routine, same_node
-from ._silhouette import SILHOUETTES, plane_crossing, volume_exit
+from ._silhouette import SILHOUETTES, plane_crossing, ray_volume
 from ._walk import _axis_step, _exit_t, _solve_cell
 from .registry import Method, Param, register
 
@@ -59,12 +59,8 @@ def maxmip_ray(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s
                max_iterations, q, silhouettes):
     """One ray's traversal: ``(t, steps, finished, hit)`` (see the module docstring)."""
     t_max = s / vh
-    t_end = 0.0  # where the ray leaves the volume: its bottom on a flat surface
-    bottom = True
-    if silhouettes:
-        t_end, bottom = volume_exit(vh, s, t_max, q)
-    else:
-        q = 0.0
+    # where the ray leaves the volume (its bottom on a flat surface) and its bend
+    t_end, bottom, q = ray_volume(vh, s, t_max, q, silhouettes)
     sx = _axis_step(vu, cols[0], t_max)
     sy = _axis_step(vv, rows[0], t_max)
     top = rows.shape[0] - 1

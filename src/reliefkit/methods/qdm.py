@@ -51,7 +51,7 @@ from .._numba import kernel, prange
 from ..materials.maxmip import max_mip, node_max
 from ..materials.sampling import bilinear
 from ._quadtree import columns, locate, node_exit, routine
-from ._silhouette import SILHOUETTES, bent_gap, plane_crossing, ray_height, volume_exit
+from ._silhouette import SILHOUETTES, bent_gap, plane_crossing, ray_height, ray_volume
 from ._walk import _axis_step, _exit_t
 from .registry import Method, Param, register
 
@@ -61,12 +61,8 @@ def qdm_ray(heights, wrap, data, offsets, rows, cols, p0u, p0v, vu, vv, vh, s,
             max_iterations, refinement_steps, q, silhouettes):
     """One ray: ``(t, fetches, iterations, converged, hit)`` (see the module docstring)."""
     t_max = s / vh
-    t_end = 0.0  # where the ray leaves the volume: its bottom on a flat surface
-    bottom = True
-    if silhouettes:
-        t_end, bottom = volume_exit(vh, s, t_max, q)
-    else:
-        q = 0.0
+    # where the ray leaves the volume (its bottom on a flat surface) and its bend
+    t_end, bottom, q = ray_volume(vh, s, t_max, q, silhouettes)
     sx = _axis_step(vu, cols[0], t_max)
     sy = _axis_step(vv, rows[0], t_max)
     t = t_max
