@@ -42,18 +42,17 @@ GPU Pro, pp. 117–148. A K Peters.
 
 from __future__ import annotations
 
-import threading
 import time
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from .._numba import device
-from ..methods.hits import Precompute
+from ._memo import FieldMemo
 from .field import HeightField
 from .maps import TextureMap, quantize
+from .precompute import Precompute
 from .sampling import texel_index
 
 
@@ -233,9 +232,7 @@ class MaxMip:
                           cached=cached)
 
 
-_CACHE: OrderedDict[str, MaxMip] = OrderedDict()
-_CACHE_SIZE = 8
-_LOCK = threading.Lock()
+_CACHE: FieldMemo[MaxMip] = FieldMemo(8)
 
 
 def max_mip(field: HeightField) -> tuple[MaxMip, bool]:
@@ -258,17 +255,7 @@ def max_mip(field: HeightField) -> tuple[MaxMip, bool]:
     """
     if not isinstance(field, HeightField):
         raise ValueError(f"field must be a reliefkit.HeightField, got {type(field).__name__}")
-    key = field.content_hash
-    with _LOCK:
-        if key in _CACHE:
-            _CACHE.move_to_end(key)
-            return _CACHE[key], True
-    mip = MaxMip.build(field)
-    with _LOCK:
-        _CACHE[key] = mip
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    return mip, False
+    return _CACHE.get(field, MaxMip.build)
 
 
 # --- numba device helpers: kernels take ``mip.data``, ``mip.offsets``, ``mip.rows``,

@@ -36,15 +36,14 @@ dynamic height field rendering. I3D 2008 (min–max hierarchies over height-fiel
 
 from __future__ import annotations
 
-import threading
 import time
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from .._numba import device
+from ._memo import FieldMemo
 from .field import HeightField, as_points
 from .sampling import texel_index
 
@@ -194,9 +193,7 @@ class MinMaxPyramid:
             raise ValueError(f"level must lie in [0, {self.levels - 1}], got {level}")
 
 
-_CACHE: OrderedDict[str, MinMaxPyramid] = OrderedDict()
-_CACHE_SIZE = 8
-_LOCK = threading.Lock()
+_CACHE: FieldMemo[MinMaxPyramid] = FieldMemo(8)
 
 
 def min_max_pyramid(field: HeightField) -> tuple[MinMaxPyramid, bool]:
@@ -218,17 +215,7 @@ def min_max_pyramid(field: HeightField) -> tuple[MinMaxPyramid, bool]:
     """
     if not isinstance(field, HeightField):
         raise ValueError(f"field must be a reliefkit.HeightField, got {type(field).__name__}")
-    key = field.content_hash
-    with _LOCK:
-        if key in _CACHE:
-            _CACHE.move_to_end(key)
-            return _CACHE[key], True
-    pyramid = MinMaxPyramid.build(field)
-    with _LOCK:
-        _CACHE[key] = pyramid
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    return pyramid, False
+    return _CACHE.get(field, MinMaxPyramid.build)
 
 
 # --- numba device helpers: kernels take ``pyramid.maxima`` / ``pyramid.minima`` as arguments.

@@ -209,3 +209,13 @@ def bent_linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_
                 t_above = t_max if found == 1 else t_lo + (n - found + 1) * dt
                 f_above = gaps[found - 1]
     return found, t_above, f_above, t_below, f_below, fetches
+
+
+@device
+def search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_exit, gaps, silhouettes):
+    """The search of ``steep``, ``pom``, ``relief`` and ``secant``: :func:`bent_linear_search`
+    with ``silhouettes``, else :func:`linear_search` (``q`` unused)."""
+    if silhouettes:
+        return bent_linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_exit,
+                                  gaps)
+    return linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, n, early_exit, gaps)

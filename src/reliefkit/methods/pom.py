@@ -20,11 +20,10 @@ import numpy as np
 from .._numba import kernel, prange
 from ._march import (
     CHUNK,
-    bent_linear_search,
     layer_count,
     layer_params,
-    linear_search,
     run_search,
+    search,
 )
 from .registry import Method, register
 
@@ -36,14 +35,9 @@ def _pom(heights, wrap, pu, pv, vu, vv, vh, t_max, s, n_min, n_max, layers, earl
         gaps = np.empty(scratch)
         for i in range(c * CHUNK, min(pu.shape[0], (c + 1) * CHUNK)):
             n = layer_count(vh[i], n_min, n_max, layers)
-            if silhouettes:
-                k, t_a, f_a, t_b, f_b, count = bent_linear_search(
-                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], bend[i], n,
-                    early_exit, gaps)
-            else:
-                k, t_a, f_a, t_b, f_b, count = linear_search(
-                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], n, early_exit,
-                    gaps)
+            k, t_a, f_a, t_b, f_b, count = search(
+                heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], bend[i], n,
+                early_exit, gaps, silhouettes)
             if k <= 0:
                 # k == 0: the top sample is on the surface (h = 1), the root is exact;
                 # k < 0: a miss, t is where the ray left the volume

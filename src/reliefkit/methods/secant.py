@@ -25,11 +25,10 @@ from .._numba import kernel, prange
 from ..materials.sampling import bilinear
 from ._march import (
     CHUNK,
-    bent_linear_search,
     layer_count,
     layer_params,
-    linear_search,
     run_search,
+    search,
 )
 from ._silhouette import bent_gap
 from .registry import Method, Param, register
@@ -44,14 +43,9 @@ def _secant(heights, wrap, pu, pv, vu, vv, vh, t_max, s, n_min, n_max, layers, e
         for i in range(c * CHUNK, min(pu.shape[0], (c + 1) * CHUNK)):
             n = layer_count(vh[i], n_min, n_max, layers)
             q = bend[i] if silhouettes else 0.0
-            if silhouettes:
-                k, t_a, f_a, t_b, f_b, count = bent_linear_search(
-                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], q, n,
-                    early_exit, gaps)
-            else:
-                k, t_a, f_a, t_b, f_b, count = linear_search(
-                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], n, early_exit,
-                    gaps)
+            k, t_a, f_a, t_b, f_b, count = search(
+                heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], q, n,
+                early_exit, gaps, silhouettes)
             steps = count
             t = t_b
             done = k >= 0 and abs(f_b) <= tolerance * s

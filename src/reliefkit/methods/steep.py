@@ -21,11 +21,10 @@ import numpy as np
 from .._numba import kernel, prange
 from ._march import (
     CHUNK,
-    bent_linear_search,
     layer_count,
     layer_params,
-    linear_search,
     run_search,
+    search,
 )
 from .registry import Method, register
 
@@ -37,14 +36,9 @@ def _steep(heights, wrap, pu, pv, vu, vv, vh, t_max, s, n_min, n_max, layers, ea
         gaps = np.empty(scratch)
         for i in range(c * CHUNK, min(pu.shape[0], (c + 1) * CHUNK)):
             n = layer_count(vh[i], n_min, n_max, layers)
-            if silhouettes:
-                k, _, _, t_below, _, count = bent_linear_search(
-                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], bend[i], n,
-                    early_exit, gaps)
-            else:
-                k, _, _, t_below, _, count = linear_search(
-                    heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], n, early_exit,
-                    gaps)
+            k, _, _, t_below, _, count = search(
+                heights, wrap, pu[i], pv[i], vu[i], vv[i], vh[i], s, t_max[i], bend[i], n,
+                early_exit, gaps, silhouettes)
             t_out[i] = t_below
             fetches[i] = count
             iterations[i] = count

@@ -9,14 +9,11 @@ RkHit rk_relief(RkRay ray, int n_min, int n_max, int layers, bool early_exit, bo
                 int binary_steps) {
     int n = rk_layer_count(ray.V.z, n_min, n_max, layers);
     int before = rk_fetches;
+    RkBracket b = rk_search(ray, n, early_exit, silhouettes);
 #ifdef RK_SILHOUETTES
-    RkBracket b = silhouettes ? rk_bent_linear_search(ray, n, early_exit)
-                              : rk_linear_search(ray, n, early_exit);
     if (b.k < 0) {
         return rk_miss(b.t_below, rk_fetches - before);
     }
-#else
-    RkBracket b = rk_linear_search(ray, n, early_exit);
 #endif
     float t_a = b.t_above;
     float t_b = b.t_below;

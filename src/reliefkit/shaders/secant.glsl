@@ -10,14 +10,11 @@ RkHit rk_secant(RkRay ray, int n_min, int n_max, int layers, bool early_exit, bo
                 int secant_steps, float tolerance) {
     int n = rk_layer_count(ray.V.z, n_min, n_max, layers);
     int before = rk_fetches;
+    RkBracket b = rk_search(ray, n, early_exit, silhouettes);
 #ifdef RK_SILHOUETTES
-    RkBracket b = silhouettes ? rk_bent_linear_search(ray, n, early_exit)
-                              : rk_linear_search(ray, n, early_exit);
     if (b.k < 0) {
         return rk_miss(b.t_below, rk_fetches - before);
     }
-#else
-    RkBracket b = rk_linear_search(ray, n, early_exit);
 #endif
     float t_a = b.t_above;
     float f_a = b.f_above;

@@ -8,14 +8,11 @@
 RkHit rk_steep(RkRay ray, int n_min, int n_max, int layers, bool early_exit, bool silhouettes) {
     int n = rk_layer_count(ray.V.z, n_min, n_max, layers);
     int before = rk_fetches;
+    RkBracket b = rk_search(ray, n, early_exit, silhouettes);
 #ifdef RK_SILHOUETTES
-    RkBracket b = silhouettes ? rk_bent_linear_search(ray, n, early_exit)
-                              : rk_linear_search(ray, n, early_exit);
     if (b.k < 0) {
         return rk_miss(b.t_below, rk_fetches - before);
     }
-#else
-    RkBracket b = rk_linear_search(ray, n, early_exit);
 #endif
     return rk_hit(b.t_below, rk_fetches - before, true);
 }

@@ -116,3 +116,14 @@ RkBracket rk_bent_linear_search(RkRay ray, int n, bool early_exit) {
     return b;
 }
 #endif
+
+// The search of steep, pom, relief and secant: on the bent ray with silhouettes (compiled only
+// with RK_SILHOUETTES; a miss is b.k < 0), else the published linear search.
+RkBracket rk_search(RkRay ray, int n, bool early_exit, bool silhouettes) {
+#ifdef RK_SILHOUETTES
+    return silhouettes ? rk_bent_linear_search(ray, n, early_exit)
+                       : rk_linear_search(ray, n, early_exit);
+#else
+    return rk_linear_search(ray, n, early_exit);
+#endif
+}
