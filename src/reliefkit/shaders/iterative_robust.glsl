@@ -28,7 +28,9 @@
 
 const int RK_SOLVE_CELLS = 2;
 
-// the largest root on [t_lo, t_hi], solving each cell the segment crosses (one fetch each)
+// the largest root on [t_lo, t_hi], solving each cell the segment crosses (one fetch each); the
+// walk only finds the cell and its monotone piece, and the root is polished once after it (a
+// SIMD group then carries the polish once, not in every cell)
 bool rk_solve_segment(RkRay ray, float t_hi, float t_lo, int max_cells, out float t) {
     bool wrap = u_wrap != 0;
     ivec2 size = textureSize(RK_CELL_TEXTURE, 0);
@@ -37,14 +39,16 @@ bool rk_solve_segment(RkRay ray, float t_hi, float t_lo, int max_cells, out floa
     int cj = rk_locate(t_hi, sx, size.x, wrap, ray.p0.x, ray.V.x);
     int ci = rk_locate(t_hi, sy, size.y, wrap, ray.p0.y, ray.V.y);
     t = t_hi;
+    bool found = false;
+    vec3 poly = vec3(0.0);
+    vec2 piece = vec2(0.0);
     for (int cells = 0; cells < max_cells; ++cells) {
         float ex = rk_exit_t(cj, sx, size.x, wrap, ray.p0.x, ray.V.x);
         float ey = rk_exit_t(ci, sy, size.y, wrap, ray.p0.y, ray.V.y);
         float lo = min(max(max(ex, ey), t_lo), t_hi);
-        float root;
-        if (rk_solve_cell(ray, wrap, size, ci, cj, lo, t_hi, root)) {
-            t = root;
-            return true;
+        if (rk_cell_piece(ray, wrap, size, ci, cj, lo, t_hi, poly, piece)) {
+            found = true;
+            break;
         }
         if (lo <= t_lo) {
             t = t_lo;
@@ -59,7 +63,10 @@ bool rk_solve_segment(RkRay ray, float t_hi, float t_lo, int max_cells, out floa
         t_hi = lo;
         t = t_hi;
     }
-    return false;
+    if (found) {
+        t = rk_piece_root(poly, piece, t_hi);
+    }
+    return found;
 }
 
 RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_steps,

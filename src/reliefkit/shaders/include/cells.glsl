@@ -20,8 +20,12 @@ const float RK_STATIONARY_CELLS = 1e-9;
 
 int rk_texel_index(int i, int n, bool wrap) {
     if (wrap) {
-        int m = i % n;
-        return m < 0 ? m + n : m;
+        // i mod n in float arithmetic (exact for |i| < 2^24): integer division has no SIMD
+        // instruction on most CPUs, so a software rasterizer would do it lane by lane
+        float fi = float(i);
+        float fn = float(n);
+        int m = int(fi - fn * floor(fi / fn));
+        return m >= n ? m - n : (m < 0 ? m + n : m);
     }
     return clamp(i, 0, n - 1);
 }
@@ -151,16 +155,21 @@ float rk_texel(int i, int j) {
     return texelFetch(RK_CELL_TEXTURE, ivec2(j, i), 0).r;
 }
 
-// largest root of f on [t_lo, t_hi] inside cell (ci, cj): found, and t (t_lo when not found)
-bool rk_solve_cell(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo, float t_hi,
-                   out float t) {
+// the monotone piece of cell (ci, cj) on [t_lo, t_hi] holding its largest root: found, the
+// quadratic f(τ) = c0 + c1·τ + c2·τ² (τ = t − t_hi; `poly`), and the piece [lo, hi] in τ with
+// f(lo) >= 0 > f(hi) (lo = hi = 0 where the cell starts under the surface: the root is t_hi).
+// One patch read; the root itself is rk_root_in's, so a caller walking several cells can polish
+// only the one it keeps.
+bool rk_cell_piece(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo, float t_hi,
+                   out vec3 poly, out vec2 piece) {
     int rows = size.y;
     int cols = size.x;
     RK_COUNT_FETCH;  // one bilinear patch read
     int i0 = rk_texel_index(ci, rows, wrap);
-    int i1 = rk_texel_index(ci + 1, rows, wrap);
     int j0 = rk_texel_index(cj, cols, wrap);
-    int j1 = rk_texel_index(cj + 1, cols, wrap);
+    // the next texel from the first one's index: no second wrap
+    int i1 = wrap ? (i0 + 1 == rows ? 0 : i0 + 1) : clamp(ci + 1, 0, rows - 1);
+    int j1 = wrap ? (j0 + 1 == cols ? 0 : j0 + 1) : clamp(cj + 1, 0, cols - 1);
     float h00 = rk_texel(i0, j0);
     float h01 = rk_texel(i0, j1);
     float h10 = rk_texel(i1, j0);
@@ -185,9 +194,9 @@ bool rk_solve_cell(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo,
     c1 += 2.0 * ray.bend * big_t;
     c2 -= ray.bend;
 #endif
-    t = t_lo;
+    poly = vec3(c0, c1, c2);
+    piece = vec2(0.0);
     if (c0 >= 0.0) {
-        t = t_hi;
         return true;
     }
     float lo = t_lo - t_hi;
@@ -197,15 +206,36 @@ bool rk_solve_cell(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo,
         float star = -c1 / (2.0 * c2);
         if (lo < star && star < hi) {
             if (rk_poly(c0, c1, c2, star) >= 0.0) {
-                t = t_hi + rk_root_in(star, hi, c0, c1, c2);
+                piece = vec2(star, hi);
                 return true;
             }
             hi = star;
         }
     }
     if (rk_poly(c0, c1, c2, lo) >= 0.0) {
-        t = t_hi + rk_root_in(lo, hi, c0, c1, c2);
+        piece = vec2(lo, hi);
         return true;
     }
     return false;
+}
+
+// the root of a piece rk_cell_piece found, as a t
+float rk_piece_root(vec3 poly, vec2 piece, float t_hi) {
+    if (poly.x >= 0.0) {
+        return t_hi;
+    }
+    return t_hi + rk_root_in(piece.x, piece.y, poly.x, poly.y, poly.z);
+}
+
+// largest root of f on [t_lo, t_hi] inside cell (ci, cj): found, and t (t_lo when not found)
+bool rk_solve_cell(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo, float t_hi,
+                   out float t) {
+    vec3 poly;
+    vec2 piece;
+    t = t_lo;
+    if (!rk_cell_piece(ray, wrap, size, ci, cj, t_lo, t_hi, poly, piece)) {
+        return false;
+    }
+    t = rk_piece_root(poly, piece, t_hi);
+    return true;
 }
