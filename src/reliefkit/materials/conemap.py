@@ -176,10 +176,15 @@ def _grow_rows(src, shift, wrap, dst):
 def _grow_cols_and_bound(src, shift, wrap, heights, dist, dst, out):
     """``dst`` = max of ``src`` shifted along the columns; narrow ``out`` by ``dist``/rise."""
     rows, cols = src.shape
+    lo = min(shift, cols)
+    hi = max(cols - shift, lo)
     for i in prange(rows):
         for j in range(cols):
-            m = max(src[i, _index(j - shift, cols, wrap)], src[i, j],
-                    src[i, _index(j + shift, cols, wrap)])
+            if lo <= j < hi:  # no wrap or clamp needed: no index arithmetic per texel
+                m = max(src[i, j - shift], src[i, j], src[i, j + shift])
+            else:
+                m = max(src[i, _index(j - shift, cols, wrap)], src[i, j],
+                        src[i, _index(j + shift, cols, wrap)])
             dst[i, j] = m
             rise = np.float64(m) - np.float64(heights[i, j])
             if rise > 0.0 and dist < out[i, j] * rise:
@@ -193,7 +198,9 @@ def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
     du, dv = 1.0 / cols, 1.0 / rows
     texel = min(du, dv)  # a texel step in either axis is at least this long
     cap = RELAXED_MAX_RATIO if kind == "relaxed" else math.inf
-    out = np.full((rows, cols), cap, dtype=np.float64)
+    # float32 throughout: rounding to nearest is monotone, so keeping the running minimum in
+    # float32 gives the same map as keeping it in float64 and rounding once at the end
+    out = np.full((rows, cols), cap, dtype=np.float32)
     levels = max(1, math.ceil(math.log2(max(rows, cols) + 1)))
     with LazyProgress(f"{kind} cone map", levels + 2, enabled=progress) as bar:
         square = heights.copy()  # max over the square of half-width r around each texel
@@ -212,10 +219,10 @@ def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
         _near(heights, wrap, NEAR_RADIUS, di, dj, dist_near, float(heights.max()),
               kind == "relaxed", out)
         bar.advance()
-        cones = np.empty((rows, cols), dtype=np.float64)
+        cones = np.empty((rows, cols), dtype=np.float32)
         _min3(out, wrap, cones)
         bar.advance()
-    return cones.astype(np.float32)
+    return cones
 
 
 def _check_kind(kind: str) -> None:
