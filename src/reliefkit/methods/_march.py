@@ -15,9 +15,10 @@ gaps of all layers are kept, then the first one under the surface is picked, so 
 same and every sample feeds the result (none can be optimised away, which keeps the cost honest).
 
 With the ``silhouettes`` option (:mod:`reliefkit.methods._silhouette`) the search runs on the bent
-ray instead (:func:`bent_linear_search`): the same n + 1 layers spread over ``[t_lo, t_max]``, the
-gap taken against the bent ray height, and no bracket (a miss) when the ray leaves the volume
-through its top with every sample above the surface.
+ray: the same n + 1 layers spread over ``[t_lo, t_max]``, the gap taken against the bent ray
+height, and no bracket (a miss) when the ray leaves the volume through its top with every sample
+above the surface. One function, :func:`bent_linear_search`, does both: with no bend its samples
+and gaps are the straight ray's to the bit.
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ CHUNK = 64
 
 
 def scratch_size(n_min: int, n_max: int, layers: int, early_exit: bool) -> int:
-    """Scratch values per ray that :func:`linear_search` needs."""
+    """Scratch values per ray that :func:`bent_linear_search` needs."""
     if early_exit:
         return 1
     return (layers if layers > 0 else max(n_min, n_max)) + 1
@@ -112,61 +113,21 @@ def layer_count(vh, n_min, n_max, layers):
 
 
 @device
-def linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, n, early_exit, gaps):
-    """March ``n`` layers from the top; return the bracket around the first sample under.
+def bent_linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_exit, gaps):
+    """March ``n`` layers from the top of the bent ray; return the bracket around the first
+    sample under the surface (:mod:`reliefkit.methods._silhouette`; ``q = 0``: the straight ray).
+
+    The n + 1 layers are ``t_k = t_lo + (n − k)·(t_max − t_lo)/n`` (k = 0 is ``t_max``); where the
+    ray reaches the bottom its last sample is under the surface by definition (height 0), so
+    there is always a bracket, as on the plane. Where it leaves through the top and no sample is
+    under the surface, ``k = −1`` (a miss) with ``t_below = t_lo``. With ``q = 0``, ``t_lo = 0``
+    and every sample and gap is the straight ray's, ``t_k = t_max·(1 − k/n)`` and
+    ``s·h − t_k·V_h``, to the bit (``tests/methods/test_silhouettes.py`` checks it).
 
     ``gaps`` is scratch space for at least ``n + 1`` values (used without early exit).
     Returns ``(k, t_above, f_above, t_below, f_below, fetches)``: ``k`` the index of the first
     sample under the surface (0 when the top sample already is: then ``h = 1`` there and the
     above-sample is meaningless), its ``t``/gap, the previous (above) sample's, and the fetches.
-    """
-    dt = t_max / n
-    found = n
-    t_below = 0.0
-    f_below = 0.0
-    t_above = t_max
-    f_above = -1.0
-    fetches = 0
-    if early_exit:
-        for k in range(n + 1):
-            t = t_max if k == 0 else (n - k) * dt  # the top is t_max to the bit
-            f = s * bilinear(heights, wrap, pu + t * vu, pv + t * vv) - t * vh
-            fetches += 1
-            if f >= 0.0:
-                found = k
-                t_below = t
-                f_below = f
-                break
-            t_above = t
-            f_above = f
-    else:
-        # Every layer, with no branch on the result: the loop vectorises over layers as a
-        # shader's fixed-count loop runs; the gaps are kept (registers on a GPU), not re-read.
-        for k in range(n + 1):
-            t = t_max if k == 0 else (n - k) * dt
-            gaps[k] = s * bilinear(heights, wrap, pu + t * vu, pv + t * vv) - t * vh
-        fetches = n + 1
-        for k in range(n + 1):
-            if gaps[k] >= 0.0:
-                found = k
-                break
-        t_below = t_max if found == 0 else (n - found) * dt
-        f_below = gaps[found]
-        if found > 0:
-            t_above = t_max if found == 1 else (n - found + 1) * dt
-            f_above = gaps[found - 1]
-    return found, t_above, f_above, t_below, f_below, fetches
-
-
-@device
-def bent_linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_exit, gaps):
-    """:func:`linear_search` on the bent ray of :mod:`reliefkit.methods._silhouette`.
-
-    The n + 1 layers are ``t_k = t_lo + (n − k)·(t_max − t_lo)/n`` (k = 0 is ``t_max``); where the
-    ray reaches the bottom its last sample is under the surface by definition (height 0), so
-    there is always a bracket, as on the plane. Where it leaves through the top and no sample is
-    under the surface, ``k = −1`` (a miss) with ``t_below = t_lo``. With ``q = 0`` the samples,
-    gaps and result are those of :func:`linear_search` to the bit.
     """
     t_lo, reaches_bottom = volume_exit(vh, s, t_max, q)
     dt = (t_max - t_lo) / n
@@ -214,8 +175,6 @@ def bent_linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_
 @device
 def search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_exit, gaps, silhouettes):
     """The search of ``steep``, ``pom``, ``relief`` and ``secant``: :func:`bent_linear_search`
-    with ``silhouettes``, else :func:`linear_search` (``q`` unused)."""
-    if silhouettes:
-        return bent_linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, q, n, early_exit,
-                                  gaps)
-    return linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max, n, early_exit, gaps)
+    on the bent ray with ``silhouettes``, else on the straight one (``q`` unused)."""
+    return bent_linear_search(heights, wrap, pu, pv, vu, vv, vh, s, t_max,
+                              q if silhouettes else 0.0, n, early_exit, gaps)
