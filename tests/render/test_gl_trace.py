@@ -191,3 +191,27 @@ def test_max_mip_peers_match_the_cpu_on_a_clamped_odd_field(method, params):
     assert np.mean(gpu.converged == cpu.converged) >= 0.995
     if params:
         assert 0.05 < np.mean(~cpu.converged) < 0.95  # both kinds of ray are compared
+
+
+@pytest.mark.parametrize("method", ["exact", "maxmip", "iterative_robust"])
+@pytest.mark.parametrize("addressing", ["wrap", "clamp"])
+def test_a_gathered_cell_is_the_four_fetched_texels(monkeypatch, method, addressing):
+    # the cell solve reads a cell's corners with one textureGather where the driver has it; the
+    # sampler's addressing then wraps or clamps them, as texelFetch's indices do by hand
+    from reliefkit.render import gl_context
+
+    if "GL_ARB_texture_gather" not in gl_context.context().extensions:
+        pytest.skip("this driver has no GL_ARB_texture_gather")
+    field = bumps(addressing=addressing)
+    uv, view = rays(count_side=16, theta=(40.0, 70.0, 84.0), seed=5)
+    uv = uv * 1.4 - 0.2  # rays that start beyond the edges
+    gathered = gl.trace(method, field, uv, view, scale=0.1)
+    program = gl_context.program
+
+    def fetched(fragment, method_name, defines=None, **kwargs):
+        return program(fragment, method_name, {**(defines or {}), "RK_GATHER": False}, **kwargs)
+
+    monkeypatch.setattr(gl_context, "program", fetched)
+    four = gl.trace(method, field, uv, view, scale=0.1)
+    assert np.array_equal(gathered.t, four.t)
+    assert np.array_equal(gathered.fetches, four.fetches)

@@ -66,15 +66,25 @@ def program(fragment: str, method: str | None, defines: Mapping[str, Any] | None
     """A linked program for the pass ``fragment`` (with ``method`` traced in it), cached.
 
     ``glue`` replaces the registry-made uniforms and ``RK_TRACE`` call (a shader that is not
-    a registered method, such as the benchmark's baseline).
+    a registered method, such as the benchmark's baseline). Where the driver has
+    ``GL_ARB_texture_gather`` it is enabled and ``RK_GATHER`` defined (a cell's four texels in
+    one read, ``include/cells.glsl``) unless ``defines`` sets ``RK_GATHER`` to ``False``.
     """
     key = (fragment, method, tuple(sorted((defines or {}).items())), vertex, glue)
     if key not in _PROGRAMS:
         ctx = context()
-        if method is None:
-            fragment_source = shaders.plain(fragment, defines)
+        version = "#version 330 core"
+        frag_defines = dict(defines or {})
+        if frag_defines.get("RK_GATHER", True) and "GL_ARB_texture_gather" in ctx.extensions:
+            version += "\n#extension GL_ARB_texture_gather : require"
+            frag_defines["RK_GATHER"] = True
         else:
-            fragment_source = shaders.program(fragment, method, defines, glue=glue)
+            frag_defines.pop("RK_GATHER", None)
+        if method is None:
+            fragment_source = shaders.plain(fragment, frag_defines, version=version)
+        else:
+            fragment_source = shaders.program(fragment, method, frag_defines, version=version,
+                                              glue=glue)
         _PROGRAMS[key] = ctx.program(vertex_shader=shaders.plain(vertex, defines),
                                      fragment_shader=fragment_source)
     return _PROGRAMS[key]

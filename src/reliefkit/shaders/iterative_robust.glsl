@@ -22,6 +22,9 @@
 // ray (tangent or chord); the cell solve takes the bend (rk_solve_cell); a step below t_lo stops
 // there: the bottom of the volume is under the surface, leaving through the top a miss.
 #define RK_CELL_TEXTURE rk_cone_map
+// one safeguarded Newton step after the closed-form root: in float32 a second one moves it by
+// less than a thousandth of a texel, and a SIMD group runs every step one of its lanes takes
+#define RK_POLISH_STEPS 1
 #include "include/ray.glsl"
 #include "include/conemap.glsl"
 #include "include/cells.glsl"
@@ -36,8 +39,10 @@ bool rk_solve_segment(RkRay ray, float t_hi, float t_lo, int max_cells, out floa
     ivec2 size = textureSize(RK_CELL_TEXTURE, 0);
     int sx = rk_axis_step(ray.V.x, size.x, ray.t_max);
     int sy = rk_axis_step(ray.V.y, size.y, ray.t_max);
-    int cj = rk_locate(t_hi, sx, size.x, wrap, ray.p0.x, ray.V.x);
-    int ci = rk_locate(t_hi, sy, size.y, wrap, ray.p0.y, ray.V.y);
+    // the cell at t_hi without rk_locate's correction: next to a boundary a cell's patch is
+    // extended by a rounding error, or the walk solves an empty part of the neighbour first
+    int cj = rk_cell_at(t_hi, size.x, wrap, ray.p0.x, ray.V.x);
+    int ci = rk_cell_at(t_hi, size.y, wrap, ray.p0.y, ray.V.y);
     t = t_hi;
     bool found = false;
     vec3 poly = vec3(0.0);

@@ -47,7 +47,8 @@ RESOURCE_NOTES: dict[str, str] = {
         "(no filtering)."),
     "u_wrap": (
         "int: 1 if the height map tiles (wrap / repeat addressing), 0 if it clamps; it must "
-        "match the samplers' addressing, as the cell solve and the walk index texels by hand."),
+        "match the samplers' addressing, as the cell solve and the walk index texels by hand "
+        "(and a gathered cell takes its corners by the sampler's addressing)."),
 }
 
 #: entries that differ for one method: (method, name) -> note
@@ -59,7 +60,8 @@ METHOD_RESOURCE_NOTES: dict[tuple[str, str], str] = {
         "normalised height; G = 1: nothing rises anywhere). Written by `reliefkit bake`. "
         "Format: RG16 unorm, R to the nearest code, G rounded down, never up (a wider cone may "
         "step past a crossing), as reliefkit's GL backend uploads it; the exact cell solve "
-        "reads R with texelFetch. Bilinear filtering, the height map's addressing, level 0 "
+        "reads R with texelFetch (with one textureGather per cell where RK_GATHER is "
+        "defined). Bilinear filtering, the height map's addressing, level 0 "
         "(mip levels average cones, which is not conservative)."),
 }
 
@@ -68,6 +70,7 @@ _READS = {
     "textureGrad": "filtered reads with the pixel's footprint (mips)",
     "textureLod": "filtered reads at mip 0",
     "texelFetch": "exact texel reads (no filtering)",
+    "textureGather": "exact reads of a cell's four texels (textureGather, where RK_GATHER is)",
     "textureSize": "size queries",
 }
 

@@ -93,13 +93,15 @@ def check(method: str) -> None:
 
 
 def library(method: str, *, depth_map: bool = False, fetch_count: bool = False,
-            params: Mapping[str, Any] | None = None) -> str:
+            params: Mapping[str, Any] | None = None, gather: bool = True) -> str:
     """The method's GLSL function, its includes and both wrappers (no ``#version`` line).
 
     ``fetch_count`` keeps the fetch counter ``rk_fetches`` (the three.js module's heat map
     reads it); an engine has no use for it, so it is compiled out by default. ``params``
     (validated by the registry) are what ``rk_<method>_defaults`` passes instead of the
-    registered defaults (``reliefkit tune`` fills in the tuned ones).
+    registered defaults (``reliefkit tune`` fills in the tuned ones). ``gather=False`` defines
+    ``RK_NO_GATHER``: the cell solve reads a cell's texels with four ``texelFetch`` even from
+    GLSL 4.00 on (for a translator without ``textureGather``).
     """
     from ... import methods as registry
 
@@ -107,8 +109,9 @@ def library(method: str, *, depth_map: bool = False, fetch_count: bool = False,
     spec = registry.get(method)
     values = spec.resolve(params or {})
     arguments = ", ".join(["ray", *(glsl_literal(values[p.name]) for p in spec.params)])
-    defines = ("" if fetch_count else "#define RK_NO_FETCH_COUNT\n") + (
-        "#define RK_DEPTH_MAP\n" if depth_map else "")
+    defines = (("" if fetch_count else "#define RK_NO_FETCH_COUNT\n")
+               + ("#define RK_DEPTH_MAP\n" if depth_map else "")
+               + ("" if gather else "#define RK_NO_GATHER\n"))
     return (defines + "\n" + expand(f"{method}.glsl")
             + _WRAPPERS.format(method=method, arguments=arguments))
 
@@ -131,12 +134,12 @@ class Compiled:
     what: str  # the shader's name in error messages
 
 
-def compiled(method: str, *, depth_map: bool = False,
-             params: Mapping[str, Any] | None = None) -> Compiled:
+def compiled(method: str, *, depth_map: bool = False, params: Mapping[str, Any] | None = None,
+             gather: bool = True) -> Compiled:
     """:class:`Compiled` for ``method``: the reads listed are those left after preprocessing."""
     from . import tools
 
-    glsl = library(method, depth_map=depth_map, params=params)
+    glsl = library(method, depth_map=depth_map, params=params, gather=gather)
     whole = program(method, glsl)
     what = f"{method}'s shader"
     return Compiled(glsl, whole, resources(tools.preprocess(whole, what=what)), what)

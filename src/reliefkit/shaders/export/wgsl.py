@@ -75,7 +75,8 @@ def _usage(method: str) -> list[str]:
 def write(method: str, *, depth_map: bool = False,
           params: Mapping[str, Any] | None = None) -> str:
     """``method`` as WGSL functions (no entry point), validated by naga."""
-    source = compiled(method, depth_map=depth_map, params=params)
+    # naga's GLSL front end has no textureGather: the cell solve's four texelFetch instead
+    source = compiled(method, depth_map=depth_map, params=params, gather=False)
     found, what = source.found, source.what
     text = drop_stub(tools.naga("glsl-to-wgsl", program(method, vulkan(source.glsl)), what=what))
     tools.naga("validate-wgsl", text, what=f"the WGSL of {what}")

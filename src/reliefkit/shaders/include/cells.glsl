@@ -3,8 +3,9 @@
 // cell; along the ray both are linear in t, so inside a cell f(t) = s·h(P(t)) − t·V.z is a
 // quadratic, solved for its largest root (split at the extremum into monotone pieces;
 // cancellation-free closed form, then safeguarded Newton steps). One fetch per patch read (the
-// 4 texels of a cell, read with texelFetch: their exact values) from RK_CELL_TEXTURE's red
-// channel (the height map unless a method defines another texture holding the heights).
+// 4 texels of a cell, read with texelFetch or one textureGather: their exact values) from
+// RK_CELL_TEXTURE's red channel (the height map unless a method defines another texture holding
+// the heights).
 // With RK_SILHOUETTES the cell solve takes the ray's bend (reliefkit.methods._silhouette): the
 // bent ray's height t·V.z + q·(t_max − t)² is a quadratic too, so the equation stays one.
 #include "include/ray.glsl"
@@ -12,6 +13,16 @@
 
 #ifndef RK_CELL_TEXTURE
 #define RK_CELL_TEXTURE rk_height_map
+#endif
+#ifndef RK_POLISH_STEPS
+#define RK_POLISH_STEPS 6  // safeguarded Newton steps after the closed form
+#endif
+// RK_GATHER: a patch read is one textureGather instead of four texelFetch (defined here from
+// GLSL 4.00 on unless RK_NO_GATHER is; reliefkit's runtime defines it where the driver has
+// GL_ARB_texture_gather); the texture's sampler must then address as u_wrap says (REPEAT on a
+// tiling field, CLAMP_TO_EDGE otherwise)
+#if !defined(RK_GATHER) && !defined(RK_NO_GATHER) && __VERSION__ >= 400
+#define RK_GATHER
 #endif
 
 uniform int u_wrap;                 // 1: the field tiles (REPEAT), 0: it clamps to the edge
@@ -79,9 +90,14 @@ int rk_clamp_cell(int c, int n, bool wrap) {
     return wrap ? c : clamp(c, -1, n - 1);
 }
 
+// the cell holding the ray's point at t, as float32 rounds it (a cell off next to a boundary)
+int rk_cell_at(float t, int n, bool wrap, float p0, float velocity) {
+    return rk_clamp_cell(int(floor((p0 + t * velocity) * float(n) - 0.5)), n, wrap);
+}
+
 // the cell the ray occupies just below t, decided by the same boundary formula as rk_exit_t
 int rk_locate(float t, int step, int n, bool wrap, float p0, float velocity) {
-    int c = rk_clamp_cell(int(floor((p0 + t * velocity) * float(n) - 0.5)), n, wrap);
+    int c = rk_cell_at(t, n, wrap, p0, velocity);
     if (step == 0) {
         return c;
     }
@@ -131,7 +147,7 @@ float rk_root_in(float lo, float hi, float c0, float c1, float c2) {
         r = hi;
     }
     // polish against the bracket: a Newton step that would leave it is a bisection instead
-    for (int k = 0; k < 6; ++k) {
+    for (int k = 0; k < RK_POLISH_STEPS; ++k) {
         float fr = rk_poly(c0, c1, c2, r);
         if (fr >= 0.0) {
             lo = r;
@@ -151,9 +167,11 @@ float rk_root_in(float lo, float hi, float c0, float c1, float c2) {
     return r;
 }
 
+#ifndef RK_GATHER
 float rk_texel(int i, int j) {
     return texelFetch(RK_CELL_TEXTURE, ivec2(j, i), 0).r;
 }
+#endif
 
 // the monotone piece of cell (ci, cj) on [t_lo, t_hi] holding its largest root: found, the
 // quadratic f(τ) = c0 + c1·τ + c2·τ² (τ = t − t_hi; `poly`), and the piece [lo, hi] in τ with
@@ -165,6 +183,16 @@ bool rk_cell_piece(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo,
     int rows = size.y;
     int cols = size.x;
     RK_COUNT_FETCH;  // one bilinear patch read
+#ifdef RK_GATHER
+    // the cell's corners are the footprint of a bilinear read at their shared corner; the
+    // sampler's addressing wraps or clamps them as u_wrap says
+    vec2 corner = vec2((float(cj) + 1.0) / float(cols), (float(ci) + 1.0) / float(rows));
+    vec4 corners = textureGather(RK_CELL_TEXTURE, corner);
+    float h00 = corners.w;
+    float h01 = corners.z;
+    float h10 = corners.x;
+    float h11 = corners.y;
+#else
     int i0 = rk_texel_index(ci, rows, wrap);
     int j0 = rk_texel_index(cj, cols, wrap);
     // the next texel from the first one's index: no second wrap
@@ -174,6 +202,7 @@ bool rk_cell_piece(RkRay ray, bool wrap, ivec2 size, int ci, int cj, float t_lo,
     float h01 = rk_texel(i0, j1);
     float h10 = rk_texel(i1, j0);
     float h11 = rk_texel(i1, j1);
+#endif
     float s = ray.s;
     vec3 V = ray.V;
     // local coordinates in the cell at t_hi, and their rates: fx = px + bx·τ, τ = t − t_hi
