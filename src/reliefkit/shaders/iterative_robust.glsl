@@ -22,8 +22,8 @@
 // ray (tangent or chord); the cell solve takes the bend (rk_solve_cell); a step below t_lo stops
 // there: the bottom of the volume is under the surface, leaving through the top a miss.
 #define RK_CELL_TEXTURE rk_cone_map
-// one safeguarded Newton step after the closed-form root: in float32 a second one moves it by
-// less than a thousandth of a texel, and a SIMD group runs every step one of its lanes takes
+// one safeguarded Newton step after the closed-form root: six moved the hits by at most 7e-6
+// texel (docs/results.md), and a SIMD group runs every step one of its lanes takes
 #define RK_POLISH_STEPS 1
 #include "include/ray.glsl"
 #include "include/conemap.glsl"
