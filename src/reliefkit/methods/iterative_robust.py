@@ -29,7 +29,14 @@ stops.
    tracing verifies its steps (Keinert et al. 2014). Where the check fails, the part not covered
    is solved exactly cell by cell (the bilinear patch along the ray is a quadratic; one patch
    read each) when it spans at most ``max(SOLVE_CELLS, ⌈2·budget⌉)`` cells, else the ray goes
-   back to the cone's boundary (one fetch) and takes a plain cone step from there.
+   back to the cone's boundary (one fetch) and takes a plain cone step from there. The solve is
+   deferred: nearly every such part holds no root, so the part is kept and the descent goes on
+   from the landing as if it were covered; parts kept one after another are joined into one
+   while it spans at most ``MERGE_TEXELS`` texels along the ray (a cell read once, not once per
+   part); the kept part is solved when the next one would not join it and once the descent has
+   ended, and a root in it is the hit, before anything the descent found past it. A SIMD group
+   then runs the solve's code once or twice a pixel, with its lanes together, where each lane
+   leaving the descent for each of its solves would hold the others idle.
 5. **Refine inside the bracket** once a step lands under the surface: the last point above (its
    cone's boundary, in fact: the cone is empty) and the point below bracket the visible root; the
    same update with the secant gain ``γ = (t_a − t_b)/(s·(d_b − d_a))`` (regula falsi with the
@@ -108,6 +115,9 @@ from .registry import Method, Param, register
 #: the longest uncovered part of a step that is solved exactly, in cells along the ray (at
 #: least; with a larger budget, ⌈2·budget⌉: as far as a step may go past its cone)
 SOLVE_CELLS = 2
+#: uncovered parts kept for their exact solve are joined while the joined part spans at most
+#: this many texels along the ray (the descent leaves to solve it once it would span more)
+MERGE_TEXELS = 8.0
 
 
 @device
@@ -172,6 +182,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         reach_h = 2.0 * budget / per_h  # the most a step goes past its cone: 2·budget texels
         # the longest uncovered part solved exactly, in cells: a forced step's whole length
         solvable = max(SOLVE_CELLS, math.ceil(2.0 * budget))
+        # the most cells a kept part (joined ones included) crosses
+        merge_cells = math.ceil(math.sqrt(2.0) * max(MERGE_TEXELS, solvable)) + 3
         # 2. the top of the relief volume; every pass of the loop makes one fetch
         ray_h = 1.0
         pu = p0u[k] + t_max * vu[k]
@@ -189,94 +201,128 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         mode = 0  # what was fetched: 0 the top, 1 a step's landing, 2 a cone's boundary
         plain = False  # after going back to a cone's boundary: one step without overrelax
         at_end = False  # the ray is where it leaves the volume (t_end)
-        while n_fetch < max_steps:
-            h, c = _height_cone(texture, wrap, pu, pv)
-            n_fetch += 1
-            if not silhouettes:
-                d = h - ray_h
-            elif at_end and bottom:
-                d = h  # the bottom of the volume: under the surface by definition
-            else:
-                d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
-            t = t_max * ray_h  # (5) keeps t·V_h = s·H, as in ``iterative``
-            if d >= 0.0:
-                # under the surface after a step: a bracket; on it at the top (h = 1) or at a
-                # cone's boundary (the cone is empty): the hit itself
-                bracket = mode == 1
-                done = mode != 1
-                break
-            if mode == 1:
-                cover = (h_a - drop_c) - ray_h  # the part of the step the first cone missed
-                # the bent ray's rise over the part, per unit of H, bounded below by a line
-                # (its tangent where convex, its chord where concave)
-                rise = 1.0
-                if silhouettes:
-                    rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * cover
-                # covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
-                if cover > 0.0 and not c * (-d + cover * rise) > cover * r * (1.0 - c):
-                    if cover * per_h <= solvable:
-                        found, t_root, read = solve_segment(heights, wrap, p0u[k], p0v[k], vu[k],
-                                                            vv[k], a, s, top_a, t,
-                                                            solvable + 2, q)
-                        n_fetch += read
-                        if found:
-                            t = t_root
-                            done = True
-                            break
+        skip = False  # the landing's uncovered part was kept: step on from it unfetched
+        pending = False  # an uncovered part kept for its exact solve: [pend_lo, pend_hi]
+        pend_hi = 0.0
+        pend_lo = 0.0
+        while True:
+            solve = False  # a second part failed its check: solve the kept one first
+            while n_fetch < max_steps:
+                if not skip:
+                    h, c = _height_cone(texture, wrap, pu, pv)
+                    n_fetch += 1
+                    if not silhouettes:
+                        d = h - ray_h
+                    elif at_end and bottom:
+                        d = h  # the bottom of the volume: under the surface by definition
                     else:
-                        # too long to solve: back to the cone's boundary (fetched next pass),
-                        # then a plain cone step from there
-                        step = -drop_c * inv_a
-                        ray_h = h_a + step * a
-                        pu = pu_a + step * wu
-                        pv = pv_a + step * wv
-                        mode = 2
-                        plain = True
-                        at_end = False
-                        continue
-            # a point known above the surface, with nothing missed above it: the next step
-            if at_end:
-                missed = True  # where the ray leaves the volume through its top
+                        d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
+                    t = t_max * ray_h  # (5) keeps t·V_h = s·H, as in ``iterative``
+                    if d >= 0.0:
+                        # under the surface after a step: a bracket; on it at the top (h = 1)
+                        # or at a cone's boundary (the cone is empty): the hit itself
+                        bracket = mode == 1
+                        done = mode != 1
+                        break
+                    if mode == 1:
+                        cover = (h_a - drop_c) - ray_h  # the part the first cone missed
+                        # the bent ray's rise over the part, per unit of H, bounded below by a
+                        # line (its tangent where convex, its chord where concave)
+                        rise = 1.0
+                        if silhouettes:
+                            rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * cover
+                        # covered backwards by the landing point's cone: c·(g_n + u) > u·r,
+                        # × (1 − g)
+                        if cover > 0.0 and not c * (-d + cover * rise) > cover * r * (1.0 - c):
+                            if cover * per_h <= solvable:
+                                if pending and (pend_hi - t) * per_t > MERGE_TEXELS:
+                                    solve = True  # too far from the kept part: solve it first
+                                    break
+                                # kept (joined to the part kept before), and the descent goes
+                                # on from the landing as if covered
+                                if not pending:
+                                    pend_hi = top_a
+                                pending = True
+                                pend_lo = t
+                            else:
+                                # too long to solve: back to the cone's boundary (fetched
+                                # next), then a plain cone step from there
+                                step = -drop_c * inv_a
+                                ray_h = h_a + step * a
+                                pu = pu_a + step * wu
+                                pv = pv_a + step * wv
+                                mode = 2
+                                plain = True
+                                at_end = False
+                                continue
+                skip = False
+                # a point known above the surface, with nothing missed above it (or the part
+                # that was not, kept): the next step
+                if at_end:
+                    missed = True  # where the ray leaves the volume through its top
+                    break
+                if -d < threshold:
+                    done = True
+                    break
+                gap = -d
+                # 3. the conservative cone step (its drop in H), 4. the step taken: longer, at
+                # least budget texels along the ray; no overrelax where nothing rises anywhere
+                # (g = 1): the cone step lands on the highest plane, which the relief may touch
+                if lift < 0.0:
+                    # concave: the bent ray falls faster, by slope·δ + |lift|·δ²; the drop at
+                    # which it meets the cone, a quadratic's positive root (cancellation-free)
+                    slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * c * a + b * (1.0 - c)
+                    drop_c = 2.0 * c * gap * a / (slope + math.sqrt(
+                        slope * slope - 4.0 * lift * gap * (c * a) * (c * a)))
+                else:
+                    # flat or convex: the bent ray lies above the straight one, the flat step
+                    # holds
+                    drop_c = c * gap * a / (c * a + b * (1.0 - c))
+                if plain:
+                    # after going back: a plain cone step, forced no further than can be solved
+                    drop = max(drop_c, min(floor_h, solvable / per_h))
+                else:
+                    drop = max(min((1.0 if c >= 1.0 else overrelax) * drop_c,
+                                   drop_c + reach_h), floor_h)
+                plain = False
+                step = -drop * inv_a  # γ·d: the paper's update with this gain
+                t_a = t
+                d_a = d
+                top_a = t_max * (ray_h - drop_c)
+                pu_a = pu
+                pv_a = pv
+                h_a = ray_h
+                pu = pu + step * wu  # formula (4)
+                pv = pv + step * wv
+                ray_h = ray_h + step * a  # formula (5)
+                if ray_h <= h_end:
+                    ray_h = h_end
+                    pu = p0u[k] + t_end * vu[k]
+                    pv = p0v[k] + t_end * vv[k]
+                    at_end = True
+                mode = 1
+            ended = not solve
+            if pending:
+                # the kept part comes before anything the descent found past it: a root in it
+                # is the hit
+                found, t_root, read = solve_segment(heights, wrap, p0u[k], p0v[k], vu[k], vv[k],
+                                                    a, s, pend_hi, pend_lo, merge_cells, q)
+                n_fetch += read
+                pending = False
+                if found:
+                    t = t_root
+                    done = True
+                    bracket = False
+                    missed = False
+                    ended = True
+                elif solve:
+                    # the part that stopped the descent is kept next; it goes on unfetched
+                    pending = True
+                    pend_hi = top_a
+                    pend_lo = t
+                    skip = True
+            if ended:
                 break
-            if -d < threshold:
-                done = True
-                break
-            gap = -d
-            # 3. the conservative cone step (its drop in H), 4. the step taken: longer, at least
-            # budget texels along the ray; no overrelax where nothing rises anywhere (g = 1):
-            # the cone step lands on the highest plane, which the relief may touch
-            if lift < 0.0:
-                # concave: the bent ray falls faster, by slope·δ + |lift|·δ²; the drop at which
-                # it meets the cone, a quadratic's positive root (cancellation-free form)
-                slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * c * a + b * (1.0 - c)
-                drop_c = 2.0 * c * gap * a / (slope + math.sqrt(
-                    slope * slope - 4.0 * lift * gap * (c * a) * (c * a)))
-            else:
-                # flat or convex: the bent ray lies above the straight one, the flat step holds
-                drop_c = c * gap * a / (c * a + b * (1.0 - c))
-            if plain:
-                # after going back: a plain cone step, forced no further than can be solved
-                drop = max(drop_c, min(floor_h, solvable / per_h))
-            else:
-                drop = max(min((1.0 if c >= 1.0 else overrelax) * drop_c, drop_c + reach_h),
-                           floor_h)
-            plain = False
-            step = -drop * inv_a  # γ·d: the paper's update with this gain
-            t_a = t
-            d_a = d
-            top_a = t_max * (ray_h - drop_c)
-            pu_a = pu
-            pv_a = pv
-            h_a = ray_h
-            pu = pu + step * wu  # formula (4)
-            pv = pv + step * wv
-            ray_h = ray_h + step * a  # formula (5)
-            if ray_h <= h_end:
-                ray_h = h_end
-                pu = p0u[k] + t_end * vu[k]
-                pv = p0v[k] + t_end * vv[k]
-                at_end = True
-            mode = 1
         if bracket:
             # 5. the secant gain inside [t_b, t_a]; the root lies below the cone's boundary
             t_b = t

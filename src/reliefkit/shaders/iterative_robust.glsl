@@ -8,8 +8,11 @@
 //     boundary (Kaneko's 1/V.z where the cone is wide);
 //  4. the step taken is `overrelax` cone steps, and at least `budget` texels along the ray; the
 //     part past the cone's boundary is covered by the landing point's cone when
-//     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to max(RK_SOLVE_CELLS, ceil(2·budget)) cells) or the
-//     ray goes back to the boundary and takes a plain cone step;
+//     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to max(RK_SOLVE_CELLS,
+//     ceil(2·budget)) cells) or the ray goes back to the boundary and takes a plain cone step;
+//     the solve is deferred: the part is kept (joined to the part kept before while the two
+//     span at most RK_MERGE_TEXELS texels) and the descent goes on from the landing, and the
+//     kept part is solved when the next would not join it and once the descent has ended;
 //  5. once under the surface, the secant gain in the bracket (regula falsi, Illinois rule) until
 //     the bracket spans 2·budget texels or the last correction was under budget/2 texels.
 // rk_cone_map: RG, R = height, G = g = c/(1 + c) of the conservative cone ratio c (1: no relief
@@ -30,6 +33,9 @@
 #include "include/cells.glsl"
 
 const int RK_SOLVE_CELLS = 2;
+// kept parts are joined while the joined part spans at most this many texels along the ray
+// (the CPU kernel's MERGE_TEXELS)
+const float RK_MERGE_TEXELS = 8.0;
 
 // the largest root on [t_lo, t_hi], solving each cell the segment crosses (one fetch each); the
 // walk only finds the cell and its monotone piece, and the root is polished once after it (a
@@ -119,7 +125,10 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float floor_h = budget / per_h;  // the shortest step, budget texels along the ray
     // the longest uncovered part solved exactly, in cells: a forced step's whole length
     int solvable = max(RK_SOLVE_CELLS, int(ceil(2.0 * budget)));
+    float solvable_f = float(solvable);
     float reach_h = 2.0 * budget / per_h;  // the most a step goes past its cone: 2·budget texels
+    float plain_h = min(floor_h, solvable_f / per_h);  // a plain step's forced part
+    int merge_cells = int(ceil(1.4142136 * max(RK_MERGE_TEXELS, solvable_f))) + 3;
     // 2. the top of the relief volume; every pass of the descent makes one fetch
     float ray_h = 1.0;
     vec2 P = ray.p0 + t_max * ray.V.xy;
@@ -127,23 +136,29 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float d = -1.0;
     bool done = false;
     bool bracket = false;
-    float t_a = t_max;
-    float d_a = -1.0;
-    float top_a = t_max;  // the bracket's upper end, tightened to the last cone's boundary
-    float h_a = 1.0;
-    vec2 P_a = P;
-    float drop_c = 0.0;
-    int mode = 0;  // what is fetched next: 0 the top, 1 a step's landing, 2 a cone's boundary,
-                   // 3 nothing (the landing's exact solve found no root: step on from it)
-    bool plain = false;  // after going back to a cone's boundary: one step without overrelax
+    float h_a = 1.0;    // where the last step started (fetched, above the surface)
+    float d_a = -1.0;   // its gap
+    float top_h = 1.0;  // its cone's boundary: the bracket's upper end, tightened
+    bool landed = false;  // the point fetched next is a step's landing (else the top or a
+                          // cone's boundary, where on or under the surface is the hit itself)
+    bool skip = false;    // the landing's exact solve found no root: step on from it unfetched
+    bool plain = false;   // after going back to a cone's boundary: one step without overrelax
     vec2 hc = vec2(0.0);
-    // The exact solve of a step's uncovered part sits outside the descent loop, which leaves
-    // to run it and comes back: its code is long, and a SIMD group would otherwise carry it
-    // through every step. The fetches are the CPU kernel's, in its order.
-    for (int pass = 0; pass < max_steps && !done && !bracket; ++pass) {
+    bool pending = false;  // an uncovered part kept for its exact solve: [pend_lo, pend_hi]
+    float pend_hi = 0.0;
+    float pend_lo = 0.0;
+    bool ended = false;    // the descent is over (a hit, a bracket, a miss or no fetches left)
+    float rg = 0.0;       // r·(1 − g): the cone's side of γ_c's denominator, per fetch
+    // The exact solve of the kept part sits outside the descent loop: its code is long, and a
+    // SIMD group would otherwise carry it through every step. The descent leaves to run it
+    // only where a second part would not join the kept one (and comes back); otherwise it runs
+    // once, after the descent, with the lanes together. The fetches are the CPU kernel's, in
+    // its order. Only what a later step or the bracket needs is carried from step to step (ray
+    // parameters are t_max·H).
+    for (int pass = 0; pass < max_steps; ++pass) {
         bool solve = false;
         while (rk_fetches - before < max_steps) {
-            if (mode != 3) {
+            if (!skip) {
                 hc = rk_height_cone(P);
 #ifdef RK_SILHOUETTES
                 // the bottom of the volume is under the surface by definition
@@ -156,31 +171,39 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                 if (d >= 0.0) {
                     // under after a step: a bracket; on the surface at the top (h = 1) or at a
                     // cone's boundary (the cone is empty): the hit itself
-                    bracket = mode == 1;
-                    done = mode != 1;
+                    bracket = landed;
+                    done = !landed;
                     break;
                 }
-                if (mode == 1) {
-                    float cover = (h_a - drop_c) - ray_h;  // the part the first cone missed
+                rg = r - r * hc.y;
+                if (landed) {
+                    float cover = top_h - ray_h;  // the part the first cone missed
                     // covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
 #ifdef RK_SILHOUETTES
                     // the bent ray's rise per unit of H over the part, bounded below by a line
                     float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * cover;
-                    if (cover > 0.0
-                        && !(hc.y * (-d + cover * rise) > cover * r * (1.0 - hc.y))) {
+                    if (cover > 0.0 && !(hc.y * (cover * rise - d) > cover * rg)) {
 #else
-                    if (cover > 0.0 && !(hc.y * (-d + cover) > cover * r * (1.0 - hc.y))) {
+                    if (cover > 0.0 && !(hc.y * (cover - d) > cover * rg)) {
 #endif
-                        if (cover * per_h <= float(solvable)) {
-                            solve = true;
-                            break;
+                        if (cover * per_h <= solvable_f) {
+                            if (pending && (pend_hi - t) * per_t > RK_MERGE_TEXELS) {
+                                solve = true;  // too far from the kept part: solve it first
+                                break;
+                            }
+                            // kept (joined to the part kept before), and the descent goes on
+                            // from the landing as if covered
+                            pend_hi = pending ? pend_hi : t_max * top_h;
+                            pending = true;
+                            pend_lo = t;
+                            skip = true;
+                            continue;
                         }
                         // too long to solve: back to the cone's boundary (fetched next pass),
                         // then a plain cone step from there
-                        float back = -drop_c * inv_a;
-                        ray_h = h_a + back * a;
-                        P = P_a + back * w;
-                        mode = 2;
+                        ray_h = top_h;
+                        P = ray.p0 + (t_max * top_h) * ray.V.xy;
+                        landed = false;
                         plain = true;
 #ifdef RK_SILHOUETTES
                         at_end = false;
@@ -189,6 +212,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                     }
                 }
             }
+            skip = false;
             // a point known above the surface, with nothing missed above it: the next step
 #ifdef RK_SILHOUETTES
             if (at_end) {
@@ -200,35 +224,32 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                 done = true;
                 break;
             }
-            float gap = -d;
             // 3. the conservative cone step (its drop in H; hc.y = g = c/(1 + c), never
-            // decoded), 4. the step taken: longer, at least budget texels along the ray; no
-            // overrelax where nothing rises anywhere (g = 1): the cone step lands on the highest
-            // plane, which the relief may touch
+            // decoded): γ_c·V.z·gap = gap·g/(g + r·(1 − g)); 4. the step taken: longer, at least
+            // budget texels along the ray; no overrelax where nothing rises anywhere (g = 1):
+            // the cone step lands on the highest plane, which the relief may touch
+            float drop_c;
 #ifdef RK_SILHOUETTES
             if (lift < 0.0) {
                 // concave: the bent ray falls faster; the drop at which it meets the cone
-                float slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * hc.y * a + b * (1.0 - hc.y);
-                float ca = hc.y * a;
-                drop_c = 2.0 * hc.y * gap * a
-                         / (slope + sqrt(slope * slope - 4.0 * lift * gap * ca * ca));
+                float slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * hc.y + rg;
+                drop_c = -2.0 * hc.y * d
+                         / (slope + sqrt(slope * slope + 4.0 * lift * d * hc.y * hc.y));
             } else {
-                drop_c = hc.y * gap * a / (hc.y * a + b * (1.0 - hc.y));
+                drop_c = -d * hc.y / (hc.y + rg);
             }
 #else
-            drop_c = hc.y * gap * a / (hc.y * a + b * (1.0 - hc.y));
+            drop_c = -d * hc.y / (hc.y + rg);
 #endif
             // after going back: a plain cone step, forced no further than can be solved
-            float drop = plain ? max(drop_c, min(floor_h, float(solvable) / per_h))
+            float drop = plain ? max(drop_c, plain_h)
                                : max(min((hc.y >= 1.0 ? 1.0 : overrelax) * drop_c,
                                          drop_c + reach_h), floor_h);
             plain = false;
             float step = -drop * inv_a;  // γ·d: the paper's update with this gain
-            t_a = t;
             d_a = d;
-            top_a = t_max * (ray_h - drop_c);
-            P_a = P;
             h_a = ray_h;
+            top_h = ray_h - drop_c;
             P += step * w;          // the paper's update, formula (4)
             ray_h += step * a;      // formula (5)
 #ifdef RK_SILHOUETTES
@@ -243,18 +264,36 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                 P = ray.p0;
             }
 #endif
-            mode = 1;
+            landed = true;
         }
-        if (!solve) {
+        ended = !solve;
+        if (pending) {
+            // the kept part, before anything the descent found past it: a root there is the hit
+            float root;
+            if (rk_solve_segment(ray, pend_hi, pend_lo, merge_cells, root)) {
+                t = root;
+                done = true;
+                bracket = false;
+#ifdef RK_SILHOUETTES
+                missed = false;
+#endif
+                ended = true;
+            }
+            pending = false;
+            if (solve && !ended) {
+                // the part that made the descent leave is kept next, and it goes on unfetched
+                pending = true;
+                pend_hi = t_max * top_h;
+                pend_lo = t;
+                skip = true;
+            }
+        }
+        if (ended) {
             break;
         }
-        float root;
-        if (rk_solve_segment(ray, top_a, t, solvable + 2, root)) {
-            t = root;
-            done = true;
-        }
-        mode = 3;
     }
+    float t_a = t_max * h_a;
+    float top_a = t_max * top_h;
     if (bracket) {
         // 5. the secant gain inside [t_b, t_a]; the root lies below the cone's boundary
         float t_b = t;
