@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/bench_target.py [--texture-size 512] [--side 64] [--patches 4]
         [--materials bricks,fbm,...] [--thetas 30,45,60,75,85] [--scales 0.02,0.05,0.1]
         [--state benchmarks/results/target.jsonl] [--markdown FILE] [--fronts DIR]
+        [--peers-from OLD_STATE]
 
 Per built-in material × scale × view angle (azimuth 30°), on rays one texel apart — ``--patches``
 square patches of ``--side``² rays at seeded places on the tile, each a whole number of 8×4
@@ -16,7 +17,10 @@ cheapest of those by block max is the one compared against: the target holds whe
 
 Each finished case is appended to ``--state`` (JSON lines), so a stopped run resumes where it
 stopped. ``--markdown`` writes the table (and a summary) for docs/results.md; ``--fronts``
-writes the error–cost front plots of every method for a few cases.
+writes the error–cost front plots of every method for a few cases. ``--peers-from`` takes each
+case's peer results from an earlier state file (same sizes and cases) and measures only
+``iterative_robust``: after a change to the method alone, the peers' bisections need not run
+again.
 """
 
 from __future__ import annotations
@@ -30,6 +34,8 @@ from pathlib import Path
 import reliefkit as rk
 from reliefkit._atomic import write_text
 from reliefkit.evaluate.cost import TARGET_SCALES, TARGET_THETAS, WarpBench, target_row
+
+LEVEL = 0.01  # target_row's default: at most 1 % of rays more than 1 texel off
 
 
 def floats(text: str) -> list[float]:
@@ -119,6 +125,18 @@ def plot_fronts(args: argparse.Namespace, fields: dict[str, rk.HeightField]) -> 
     print(f"wrote {plot_fronts(cases, out / 'fronts.png')}", file=sys.stderr)
 
 
+def with_own(row: dict, own) -> dict:
+    """``row`` (a stored case) with the method's figures replaced by ``own`` (a Cost) and the
+    ratios and the verdict recomputed against the same cheapest peer."""
+    new = dict(row)
+    new.update(share_over_1=own.share_over, fetches_mean=own.fetches_mean,
+               fetches_block_max=own.fetches_block_max, fetches_max=own.fetches_max)
+    new["ratio"] = own.fetches_block_max / max(row["versus_block_max"], 1e-9)
+    new["ratio_mean"] = own.fetches_mean / max(row["versus_mean"], 1e-9)
+    new["met"] = bool(own.share_over <= LEVEL and new["ratio"] <= row["bound"])
+    return new
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--texture-size", type=int, default=512)
@@ -130,7 +148,14 @@ def main() -> None:
     parser.add_argument("--state", default="benchmarks/results/target.jsonl")
     parser.add_argument("--markdown", help="write the table for docs/results.md here")
     parser.add_argument("--fronts", help="write the error-cost front plots into this folder")
+    parser.add_argument("--peers-from", help="an earlier state file: reuse its peer results, "
+                        "measure only iterative_robust")
     args = parser.parse_args()
+    peers_from = None
+    if args.peers_from:
+        if not Path(args.peers_from).is_file():
+            parser.error(f"--peers-from: no such file: {args.peers_from}")
+        peers_from = load_state(Path(args.peers_from))
     state = Path(args.state)
     state.parent.mkdir(parents=True, exist_ok=True)
     done = load_state(state)
@@ -148,7 +173,14 @@ def main() -> None:
                     if bench is None:
                         bench = WarpBench(fields[material], patches=args.patches,
                                           side=args.side)
-                    row = target_row(bench, material, theta, scale).as_dict()
+                    if peers_from is not None:
+                        if key not in peers_from:
+                            sys.exit(f"bench_target.py: {args.peers_from} has no case "
+                                     f"{material} s={scale:g} θ={theta:g}")
+                        own = bench.measure("iterative_robust", theta, scale)
+                        row = with_own(peers_from[key], own)
+                    else:
+                        row = target_row(bench, material, theta, scale).as_dict()
                     with state.open("a") as f:
                         f.write(json.dumps(row) + "\n")
                     done[key] = row

@@ -31,12 +31,12 @@ stops.
    read each) when it spans at most ``max(SOLVE_CELLS, ⌈2·budget⌉)`` cells, else the ray goes
    back to the cone's boundary (one fetch) and takes a plain cone step from there. The solve is
    deferred: nearly every such part holds no root, so the part is kept and the descent goes on
-   from the landing as if it were covered; parts kept one after another are joined into one
-   while it spans at most ``MERGE_TEXELS`` texels along the ray (a cell read once, not once per
-   part); the kept part is solved when the next one would not join it and once the descent has
-   ended, and a root in it is the hit, before anything the descent found past it. A SIMD group
-   then runs the solve's code once or twice a pixel, with its lanes together, where each lane
-   leaving the descent for each of its solves would hold the others idle.
+   from the landing as if it were covered; the parts of a run of failed checks are joined into
+   one while it spans at most ``MERGE_TEXELS`` texels along the ray (a cell read once, not once
+   per part). The kept part is solved at the next covered landing, when a part would not join
+   it, and once the descent has ended; a root in it is the hit, before anything the descent
+   found past it. A SIMD group then leaves the descent once a run, not once a part, for the
+   solve's code, which holds the group's other lanes idle while it runs.
 5. **Refine inside the bracket** once a step lands under the surface: the last point above (its
    cone's boundary, in fact: the cone is empty) and the point below bracket the visible root; the
    same update with the secant gain ``γ = (t_a − t_b)/(s·(d_b − d_a))`` (regula falsi with the
@@ -206,7 +206,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         pend_hi = 0.0
         pend_lo = 0.0
         while True:
-            solve = False  # a second part failed its check: solve the kept one first
+            solve = False  # leave the descent to solve the kept part
+            covered = False  # left at a covered landing (else at a part too far to join)
             while n_fetch < max_steps:
                 if not skip:
                     h, c = _height_cone(texture, wrap, pu, pv)
@@ -255,6 +256,12 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                                 plain = True
                                 at_end = False
                                 continue
+                        elif pending:
+                            # covered: the run of uncovered parts is over; leave to solve it,
+                            # then step on from this landing
+                            solve = True
+                            covered = True
+                            break
                 skip = False
                 # a point known above the surface, with nothing missed above it (or the part
                 # that was not, kept): the next step
@@ -316,8 +323,9 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                     missed = False
                     ended = True
                 elif solve:
-                    # the part that stopped the descent is kept next; it goes on unfetched
-                    pending = True
+                    # the descent goes on from the landing it left at, unfetched; the part that
+                    # made it leave (if it was one) is kept next
+                    pending = not covered
                     pend_hi = top_a
                     pend_lo = t
                     skip = True

@@ -10,9 +10,9 @@
 //     part past the cone's boundary is covered by the landing point's cone when
 //     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to max(RK_SOLVE_CELLS,
 //     ceil(2·budget)) cells) or the ray goes back to the boundary and takes a plain cone step;
-//     the solve is deferred: the part is kept (joined to the part kept before while the two
-//     span at most RK_MERGE_TEXELS texels) and the descent goes on from the landing, and the
-//     kept part is solved when the next would not join it and once the descent has ended;
+//     the solve is deferred: the part is kept (a run of them joined while it spans at most
+//     RK_MERGE_TEXELS texels) and the descent goes on from the landing; the kept part is
+//     solved at the next covered landing, when a part would not join it, and at the end;
 //  5. once under the surface, the secant gain in the bracket (regula falsi, Illinois rule) until
 //     the bracket spans 2·budget texels or the last correction was under budget/2 texels.
 // rk_cone_map: RG, R = height, G = g = c/(1 + c) of the conservative cone ratio c (1: no relief
@@ -151,12 +151,12 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float rg = 0.0;       // r·(1 − g): the cone's side of γ_c's denominator, per fetch
     // The exact solve of the kept part sits outside the descent loop: its code is long, and a
     // SIMD group would otherwise carry it through every step. The descent leaves to run it
-    // only where a second part would not join the kept one (and comes back); otherwise it runs
-    // once, after the descent, with the lanes together. The fetches are the CPU kernel's, in
-    // its order. Only what a later step or the bracket needs is carried from step to step (ray
-    // parameters are t_max·H).
+    // once a run of uncovered parts (and comes back), or it runs after the descent. The
+    // fetches are the CPU kernel's, in its order. Only what a later step or the bracket needs
+    // is carried from step to step (ray parameters are t_max·H).
     for (int pass = 0; pass < max_steps; ++pass) {
         bool solve = false;
+        bool covered = false;  // the descent left at a covered landing, not at a new part
         while (rk_fetches - before < max_steps) {
             if (!skip) {
                 hc = rk_height_cone(P);
@@ -209,6 +209,13 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                         at_end = false;
 #endif
                         continue;
+                    }
+                    if (pending) {
+                        // covered: the run of uncovered parts is over; leave to solve it, then
+                        // step on from this landing
+                        solve = true;
+                        covered = true;
+                        break;
                     }
                 }
             }
@@ -281,8 +288,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             }
             pending = false;
             if (solve && !ended) {
-                // the part that made the descent leave is kept next, and it goes on unfetched
-                pending = true;
+                // the descent goes on from the landing it left at, unfetched; the part that
+                // made it leave (if it was one) is kept next
+                pending = !covered;
                 pend_hi = t_max * top_h;
                 pend_lo = t;
                 skip = true;
