@@ -37,3 +37,18 @@ def test_the_budget_trades_accuracy_for_cost():
     loose = bench.measure("iterative_robust", 60.0, 0.05, budget=4.0)
     assert loose.fetches_block_max < 0.8 * tight.fetches_block_max
     assert loose.share_over > tight.share_over
+
+
+@pytest.mark.parametrize("theta", [45.0, 70.0, 85.0])
+def test_a_kept_part_is_solved_before_what_the_descent_found_past_it(theta):
+    # the photographed bricks' mortar edges make uncovered parts that hold the visible crossing
+    # (the descent keeps them and goes on past them); their solve must win, or the hit lands
+    # on a crossing behind the visible one (measured: every ray within 0.8 texel of exact)
+    field = rk.materials.builtin("brick_photo", size=256).height
+    bench = WarpBench(field, patches=2, side=32)
+    view = rk.view_vector(theta, bench.phi)
+    own = rk.trace("iterative_robust", field, bench.uv, view, scale=0.1,
+                   reference=bench.reference)
+    truth = rk.trace("exact", field, bench.uv, view, scale=0.1, reference=bench.reference)
+    behind = (own.t < truth.t) & (field.distance_texels(own.uv, truth.uv) > 1.0)
+    assert not behind.any(), f"{behind.mean():.2%} of rays past the visible crossing"
