@@ -132,6 +132,15 @@ def test_target_benchmark_smoke_and_resume(tmp_path):
     assert again.returncode == 0, again.stderr
     assert len(state.read_text().splitlines()) == 2
     assert (tmp_path / "target.md").read_text() == table
+    # --peers-from: the method measured again, the peers taken from the earlier state
+    fresh = tmp_path / "fresh.jsonl"
+    reused = _run("bench_target.py", *args[:-4], "--state", str(fresh), "--peers-from",
+                  str(state), cwd=tmp_path)
+    assert reused.returncode == 0, reused.stderr
+    assert [json.loads(line) for line in fresh.read_text().splitlines()] == rows
+    missing = _run("bench_target.py", *args[:-4], "--state", str(tmp_path / "x.jsonl"),
+                   "--peers-from", str(tmp_path / "none.jsonl"), cwd=tmp_path)
+    assert missing.returncode == 2 and "no such file" in missing.stderr
 
 
 @pytest.mark.parametrize("method", ["iterative_robust", "cone"])
