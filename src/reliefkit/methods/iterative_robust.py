@@ -201,7 +201,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         mode = 0  # what was fetched: 0 the top, 1 a step's landing, 2 a cone's boundary
         plain = False  # after going back to a cone's boundary: one step without overrelax
         at_end = False  # the ray is where it leaves the volume (t_end)
-        skip = False  # the landing's uncovered part was kept: step on from it unfetched
+        skip = False  # step on from the landing unfetched (its part kept, or solved: no root)
         pending = False  # an uncovered part kept for its exact solve: [pend_lo, pend_hi]
         pend_hi = 0.0
         pend_lo = 0.0

@@ -141,7 +141,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float top_h = 1.0;  // its cone's boundary: the bracket's upper end, tightened
     bool landed = false;  // the point fetched next is a step's landing (else the top or a
                           // cone's boundary, where on or under the surface is the hit itself)
-    bool skip = false;    // the landing's exact solve found no root: step on from it unfetched
+    bool skip = false;    // step on from the landing unfetched (its part just kept, or the
+                          // kept part solved without a root)
     bool plain = false;   // after going back to a cone's boundary: one step without overrelax
     vec2 hc = vec2(0.0);
     bool pending = false;  // an uncovered part kept for its exact solve: [pend_lo, pend_hi]
