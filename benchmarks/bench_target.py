@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/bench_target.py [--texture-size 512] [--side 64] [--patches 4]
         [--materials bricks,fbm,...] [--thetas 30,45,60,75,85] [--scales 0.02,0.05,0.1]
         [--state benchmarks/results/target.jsonl] [--markdown FILE] [--fronts DIR]
-        [--peers-from OLD_STATE]
+        [--peers-from OLD_STATE [--remeasure PEER ...]]
 
 Per built-in material × scale × view angle (azimuth 30°), on rays one texel apart — ``--patches``
 square patches of ``--side``² rays at seeded places on the tile, each a whole number of 8×4
@@ -20,7 +20,8 @@ stopped. ``--markdown`` writes the table (and a summary) for docs/results.md; ``
 writes the error–cost front plots of every method for a few cases. ``--peers-from`` takes each
 case's peer results from an earlier state file (same sizes and cases) and measures only
 ``iterative_robust``: after a change to the method alone, the peers' bisections need not run
-again.
+again; ``--remeasure PEER`` (repeatable) bisects that peer again too, after a change that
+touches it (the cheapest peer is then chosen again from the updated ones).
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ from pathlib import Path
 
 import reliefkit as rk
 from reliefkit._atomic import write_text
-from reliefkit.evaluate.cost import TARGET_SCALES, TARGET_THETAS, WarpBench, target_row
+from reliefkit.evaluate.cost import (PEER_COUNTS, TARGET_SCALES, TARGET_THETAS, WarpBench, cheapest,
+                                     target_row)
 
 LEVEL = 0.01  # target_row's default: at most 1 % of rays more than 1 texel off
 
@@ -125,12 +127,25 @@ def plot_fronts(args: argparse.Namespace, fields: dict[str, rk.HeightField]) -> 
     print(f"wrote {plot_fronts(cases, out / 'fronts.png')}", file=sys.stderr)
 
 
-def with_own(row: dict, own) -> dict:
+def with_own(row: dict, own, peers: dict | None = None) -> dict:
     """``row`` (a stored case) with the method's figures replaced by ``own`` (a Cost) and the
-    ratios and the verdict recomputed against the same cheapest peer."""
+    ratios and the verdict recomputed; ``peers`` (name: Cost or None) replaces those peers'
+    results, and the cheapest peer is then chosen again."""
     new = dict(row)
     new.update(share_over_1=own.share_over, fetches_mean=own.fetches_mean,
                fetches_block_max=own.fetches_block_max, fetches_max=own.fetches_max)
+    if peers:
+        new["peers"] = dict(row["peers"])
+        for name, cost in peers.items():
+            new["peers"][name] = None if cost is None else {
+                "setting": cost.label(), "block_max": cost.fetches_block_max,
+                "mean": cost.fetches_mean, "share_over_1": cost.share_over}
+        reaching = {n: p for n, p in new["peers"].items() if p is not None}
+        if not reaching:
+            raise ValueError("no peer reaches the level here: run the case in full")
+        best = min(reaching.values(), key=lambda p: p["block_max"])
+        new.update(versus=best["setting"], versus_block_max=best["block_max"],
+                   versus_mean=best["mean"], peer_reached=True)
     new["ratio"] = own.fetches_block_max / max(row["versus_block_max"], 1e-9)
     new["ratio_mean"] = own.fetches_mean / max(row["versus_mean"], 1e-9)
     new["met"] = bool(own.share_over <= LEVEL and new["ratio"] <= row["bound"])
@@ -150,7 +165,11 @@ def main() -> None:
     parser.add_argument("--fronts", help="write the error-cost front plots into this folder")
     parser.add_argument("--peers-from", help="an earlier state file: reuse its peer results, "
                         "measure only iterative_robust")
+    parser.add_argument("--remeasure", action="append", default=[], choices=sorted(PEER_COUNTS),
+                        metavar="PEER", help="with --peers-from: bisect this peer again")
     args = parser.parse_args()
+    if args.remeasure and not args.peers_from:
+        parser.error("--remeasure needs --peers-from")
     peers_from = None
     if args.peers_from:
         if not Path(args.peers_from).is_file():
@@ -178,7 +197,13 @@ def main() -> None:
                             sys.exit(f"bench_target.py: {args.peers_from} has no case "
                                      f"{material} s={scale:g} θ={theta:g}")
                         own = bench.measure("iterative_robust", theta, scale)
-                        row = with_own(peers_from[key], own)
+                        again = {peer: cheapest(bench, peer, theta, scale, level=LEVEL)[0]
+                                 for peer in args.remeasure}
+                        try:
+                            row = with_own(peers_from[key], own, again)
+                        except ValueError as error:
+                            sys.exit(f"bench_target.py: {material} s={scale:g} "
+                                     f"θ={theta:g}: {error}")
                     else:
                         row = target_row(bench, material, theta, scale).as_dict()
                     with state.open("a") as f:

@@ -138,6 +138,15 @@ def test_target_benchmark_smoke_and_resume(tmp_path):
                   str(state), cwd=tmp_path)
     assert reused.returncode == 0, reused.stderr
     assert [json.loads(line) for line in fresh.read_text().splitlines()] == rows
+    # --remeasure: that peer bisected again (the same code: the same rows)
+    again = tmp_path / "again.jsonl"
+    redone = _run("bench_target.py", *args[:-4], "--state", str(again), "--peers-from",
+                  str(state), "--remeasure", "cone", cwd=tmp_path)
+    assert redone.returncode == 0, redone.stderr
+    assert [json.loads(line) for line in again.read_text().splitlines()] == rows
+    alone = _run("bench_target.py", *args[:-4], "--state", str(tmp_path / "y.jsonl"),
+                 "--remeasure", "cone", cwd=tmp_path)
+    assert alone.returncode == 2 and "--remeasure needs --peers-from" in alone.stderr
     missing = _run("bench_target.py", *args[:-4], "--state", str(tmp_path / "x.jsonl"),
                    "--peers-from", str(tmp_path / "none.jsonl"), cwd=tmp_path)
     assert missing.returncode == 2 and "no such file" in missing.stderr

@@ -66,8 +66,34 @@ def test_conservative_closed_form():
     near = np.maximum(np.abs(di), np.abs(dj)) <= conemap.NEAR_RADIUS - 1
     assert np.allclose(cones[near], expected[near], rtol=1e-6)
     assert np.all(cones <= expected * (1 + 1e-6))
-    far = np.maximum(np.abs(di), np.abs(dj)) == 6  # ring (3, 7]: taken at 4 texels
-    assert np.allclose(cones[far], np.minimum(expected[far], 4 / size), rtol=1e-6)
+    # a texel at Chebyshev distance 6 has neighbours at 5, in the ring (4, 5]: taken at 5 texels
+    # (with doubling rings, (3, 7] at 4)
+    assert conemap.ring_widths(size)[:6] == [0, 1, 3, 4, 5, 6]
+    far = np.maximum(np.abs(di), np.abs(dj)) == 6
+    assert np.allclose(cones[far], np.minimum(expected[far], 5 / size), rtol=1e-6)
+
+
+def test_ring_widths_cover_the_map_in_steps_three_copies_reach():
+    widths = conemap.ring_widths(4096)
+    assert widths[0] == 0 and widths[-2] < 4096 <= widths[-1]
+    for r, wider in zip(widths[:-1], widths[1:]):
+        assert r < wider <= 2 * r + 1  # a shift of at most r + 1 leaves no gap
+        if r > conemap.NEAR_RADIUS + 8:
+            assert wider <= conemap.RING_GROWTH * r  # a ring is taken at its inner distance
+    assert len(widths) == 37
+
+
+def test_the_rings_keep_cones_close_to_the_rule():
+    # a ring's texels are taken at its inner distance; with half-widths growing by 1.25 the
+    # built cone stays close to the brute-force one (measured on `sine` at 64²: 0.998 of it in
+    # the mean, 0.93 at least; with doubling rings, 0.70 in the mean on 128²)
+    field = rk.materials.builtin("sine", size=64).height
+    built = conemap.build_cone_map(field)
+    brute = conemap.cone_map_brute(field)
+    finite = np.isfinite(brute) & (brute > 0)
+    ratio = built[finite] / brute[finite]
+    assert ratio.max() <= 1.0 + 1e-6
+    assert ratio.mean() >= 0.98 and ratio.min() >= 0.9
 
 
 def test_relaxed_cones_are_wider_than_conservative(maps):

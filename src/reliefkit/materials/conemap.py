@@ -20,14 +20,17 @@ Two kinds are built:
 
 The build (after Valasek & Bán 2022). Near ``p`` — the texels within :data:`NEAR_RADIUS`
 (Chebyshev) — the rule is applied exactly to every texel pair. Farther away the texels are taken
-in square rings: the maxima ``M_k`` of the field over the squares of half-width
-``r_k = 2^k − 1`` centred on every texel come from the previous level by three shifted copies per
-axis (r → 2r + 1, like the sliding-window filters of image processing), and every texel outside
-the square of half-width ``r`` is at least ``r + 1`` texels from ``p``; so
+in square rings: the maxima ``M_k`` of the field over the squares of half-width ``r_k``
+centred on every texel come from the previous level by three shifted copies per axis (a shift of
+``r_{k+1} − r_k ≤ r_k + 1``, like the sliding-window filters of image processing), and every
+texel outside the square of half-width ``r`` is at least ``r + 1`` texels from ``p``; so
 ``c_p ≤ (r_k + 1)·texel / (M_{k+1}(p) − h_p)`` bounds the cone by everything in the ring between
 the two squares. A ridge is a texel, so the bound holds for relaxed cones too. Each bound is at
 most the exact one, so the map is never wider than the rule (the tests compare it with brute
-force), and the work is O(N² log N): about a dozen passes over the texels.
+force). A ring's texels are taken at its inner distance, so the half-widths grow by
+:data:`RING_GROWTH` (1.25), not 2: the bound is then at most 1.25× narrower than the rule's,
+where doubling made it up to 2× narrower. The work is O(N² log N): 36 passes of each axis over the
+texels at 4096².
 
 The runtime reads cones bilinearly at points between texel centres, where the apex is the
 interpolated surface. So the stored cone of a texel is the minimum over its 3×3 neighbourhood:
@@ -69,8 +72,13 @@ Kind = Literal["conservative", "relaxed"]
 RELAXED_MAX_RATIO = 1.0
 #: texels (Chebyshev) around each texel where the rule is applied to every pair
 NEAR_RADIUS = 3
+#: the half-widths of the far squares grow by this factor from one ring to the next: a texel in
+#: the ring between two squares is taken at the inner square's distance, so a ring's cone bound
+#: is at most this much narrower than the rule's (doubling: up to 2×, measured on 128² maps as
+#: 0.70 of the brute-force cone on `sine` in the mean; 1.25: 0.94)
+RING_GROWTH = 1.25
 #: bump when a rule changes, so cached maps of an older rule are not reused
-VERSION = 3
+VERSION = 4
 
 
 @device
@@ -191,6 +199,21 @@ def _grow_cols_and_bound(src, shift, wrap, heights, dist, dst, out):
                 out[i, j] = dist / rise
 
 
+def ring_widths(size: int) -> list[int]:
+    """The half-widths ``r_k`` of the squares whose rings bound the cones, up to ``size``.
+
+    Up to :data:`NEAR_RADIUS` (where the rule is applied exactly) they double (0, 1, 3); then
+    each is :data:`RING_GROWTH` times the last, rounded down, at least one more and at most
+    ``2r + 1`` (the most three shifted copies of a square reach).
+    """
+    widths = [0]
+    while widths[-1] < size:
+        r = widths[-1]
+        grown = 2 * r + 1 if r < NEAR_RADIUS else int(math.floor(RING_GROWTH * r))
+        widths.append(min(2 * r + 1, max(r + 1, grown)))
+    return widths
+
+
 def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
     heights = np.ascontiguousarray(field.heights, dtype=np.float32)
     rows, cols = heights.shape
@@ -201,19 +224,17 @@ def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
     # float32 throughout: rounding to nearest is monotone, so keeping the running minimum in
     # float32 gives the same map as keeping it in float64 and rounding once at the end
     out = np.full((rows, cols), cap, dtype=np.float32)
-    levels = max(1, math.ceil(math.log2(max(rows, cols) + 1)))
-    with LazyProgress(f"{kind} cone map", levels + 2, enabled=progress) as bar:
+    widths = ring_widths(max(rows, cols))
+    with LazyProgress(f"{kind} cone map", len(widths) + 1, enabled=progress) as bar:
         square = heights.copy()  # max over the square of half-width r around each texel
         tmp = np.empty_like(square)
         grown = np.empty_like(square)
-        r = 0
-        while r < max(rows, cols):
+        for r, wider in zip(widths[:-1], widths[1:]):
             # everything outside the square of half-width r is at least r + 1 texels away
             dist = (r + 1) * texel if r >= NEAR_RADIUS else math.inf
-            _grow_rows(square, r + 1, wrap, tmp)
-            _grow_cols_and_bound(tmp, r + 1, wrap, heights, dist, grown, out)
+            _grow_rows(square, wider - r, wrap, tmp)
+            _grow_cols_and_bound(tmp, wider - r, wrap, heights, dist, grown, out)
             square, grown = grown, square
-            r = 2 * r + 1
             bar.advance()
         di, dj, dist_near = _near_offsets(NEAR_RADIUS, du, dv)
         _near(heights, wrap, NEAR_RADIUS, di, dj, dist_near, float(heights.max()),
