@@ -34,8 +34,14 @@ from pathlib import Path
 
 import reliefkit as rk
 from reliefkit._atomic import write_text
-from reliefkit.evaluate.cost import (PEER_COUNTS, TARGET_SCALES, TARGET_THETAS, WarpBench, cheapest,
-                                     target_row)
+from reliefkit.evaluate.cost import (
+    PEER_COUNTS,
+    TARGET_SCALES,
+    TARGET_THETAS,
+    WarpBench,
+    cheapest,
+    target_row,
+)
 
 LEVEL = 0.01  # target_row's default: at most 1 % of rays more than 1 texel off
 
