@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -76,7 +78,7 @@ def test_conservative_closed_form():
 def test_ring_widths_cover_the_map_in_steps_three_copies_reach():
     widths = conemap.ring_widths(4096)
     assert widths[0] == 0 and widths[-2] < 4096 <= widths[-1]
-    for r, wider in zip(widths[:-1], widths[1:]):
+    for r, wider in itertools.pairwise(widths):
         assert r < wider <= 2 * r + 1  # a shift of at most r + 1 leaves no gap
         if r > conemap.NEAR_RADIUS + 8:
             assert wider <= conemap.RING_GROWTH * r  # a ring is taken at its inner distance

@@ -51,6 +51,7 @@ short papers (cones bounded level by level from a maximum mip, regions already v
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import time
@@ -209,7 +210,7 @@ def ring_widths(size: int) -> list[int]:
     widths = [0]
     while widths[-1] < size:
         r = widths[-1]
-        grown = 2 * r + 1 if r < NEAR_RADIUS else int(math.floor(RING_GROWTH * r))
+        grown = 2 * r + 1 if r < NEAR_RADIUS else math.floor(RING_GROWTH * r)
         widths.append(min(2 * r + 1, max(r + 1, grown)))
     return widths
 
@@ -229,7 +230,7 @@ def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
         square = heights.copy()  # max over the square of half-width r around each texel
         tmp = np.empty_like(square)
         grown = np.empty_like(square)
-        for r, wider in zip(widths[:-1], widths[1:]):
+        for r, wider in itertools.pairwise(widths):
             # everything outside the square of half-width r is at least r + 1 texels away
             dist = (r + 1) * texel if r >= NEAR_RADIUS else math.inf
             _grow_rows(square, wider - r, wrap, tmp)
