@@ -152,9 +152,9 @@ def with_own(row: dict, own, peers: dict | None = None) -> dict:
         best = min(reaching.values(), key=lambda p: p["block_max"])
         new.update(versus=best["setting"], versus_block_max=best["block_max"],
                    versus_mean=best["mean"], peer_reached=True)
-    new["ratio"] = own.fetches_block_max / max(row["versus_block_max"], 1e-9)
-    new["ratio_mean"] = own.fetches_mean / max(row["versus_mean"], 1e-9)
-    new["met"] = bool(own.share_over <= LEVEL and new["ratio"] <= row["bound"])
+    new["ratio"] = own.fetches_block_max / max(new["versus_block_max"], 1e-9)
+    new["ratio_mean"] = own.fetches_mean / max(new["versus_mean"], 1e-9)
+    new["met"] = bool(own.share_over <= LEVEL and new["ratio"] <= new["bound"])
     return new
 
 

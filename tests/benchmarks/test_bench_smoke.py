@@ -158,3 +158,25 @@ def test_precompute_benchmark_smoke(tmp_path, method):
                 "--method", method, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert method in done.stdout and " 64²" in done.stdout
+
+
+def test_a_remeasured_peer_that_got_cheaper_is_compared_against():
+    spec = importlib.util.spec_from_file_location("bench_target", BENCHMARKS / "bench_target.py")
+    target = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(target)
+    from reliefkit.evaluate.cost import Cost
+
+    row = {"material": "sine", "theta": 60.0, "scale": 0.1, "bound": 1.0, "versus": "pom layers=8",
+           "versus_block_max": 8.0, "versus_mean": 7.0, "peer_reached": True,
+           "peers": {"pom": {"setting": "pom layers=8", "block_max": 8.0, "mean": 7.0,
+                             "share_over_1": 0.01},
+                     "cone": {"setting": "cone cone_steps=20", "block_max": 20.0, "mean": 19.0,
+                              "share_over_1": 0.0}}}
+    own = Cost("iterative_robust", {}, 0.0, 0.1, 5.0, 6.0, 30)
+    same = target.with_own(row, own)
+    assert same["versus"] == "pom layers=8" and same["ratio"] == 6.0 / 8.0 and same["met"]
+    cheaper = Cost("cone", {"cone_steps": 4}, 0.005, 0.2, 3.5, 4.0, 4)
+    new = target.with_own(row, own, {"cone": cheaper})
+    assert new["versus"] == "cone cone_steps=4" and new["versus_block_max"] == 4.0
+    assert new["ratio"] == 6.0 / 4.0 and not new["met"]
+    assert row["peers"]["cone"]["block_max"] == 20.0  # the stored row is left as it was

@@ -27,10 +27,10 @@ texel outside the square of half-width ``r`` is at least ``r + 1`` texels from `
 ``c_p ≤ (r_k + 1)·texel / (M_{k+1}(p) − h_p)`` bounds the cone by everything in the ring between
 the two squares. A ridge is a texel, so the bound holds for relaxed cones too. Each bound is at
 most the exact one, so the map is never wider than the rule (the tests compare it with brute
-force). A ring's texels are taken at its inner distance, so the half-widths grow by
-:data:`RING_GROWTH` (1.25), not 2: the bound is then at most 1.25× narrower than the rule's,
-where doubling made it up to 2× narrower. The work is O(N² log N): 36 passes of each axis over the
-texels at 4096².
+force). A ring's texels are all taken at its inner distance, so the half-widths grow by
+:data:`RING_GROWTH` (1.25), not 2: a texel of a ring is then taken at most 1.25× nearer (in
+Chebyshev distance) than it is, where doubling took it up to 2× nearer. The work is
+O(N² log N): 36 passes of each axis over the texels at 4096².
 
 The runtime reads cones bilinearly at points between texel centres, where the apex is the
 interpolated surface. So the stored cone of a texel is the minimum over its 3×3 neighbourhood:
@@ -74,9 +74,9 @@ RELAXED_MAX_RATIO = 1.0
 #: texels (Chebyshev) around each texel where the rule is applied to every pair
 NEAR_RADIUS = 3
 #: the half-widths of the far squares grow by this factor from one ring to the next: a texel in
-#: the ring between two squares is taken at the inner square's distance, so a ring's cone bound
-#: is at most this much narrower than the rule's (doubling: up to 2×, measured on 128² maps as
-#: 0.70 of the brute-force cone on `sine` in the mean; 1.25: 0.94)
+#: the ring between two squares is taken at the inner square's distance, at most this much
+#: nearer than it is (doubling: up to 2×; the built cone on 128² maps, against brute force, in
+#: the mean: 0.70 of it on `sine` with doubling, 0.94 with 1.25)
 RING_GROWTH = 1.25
 #: bump when a rule changes, so cached maps of an older rule are not reused
 VERSION = 4
