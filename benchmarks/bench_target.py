@@ -73,7 +73,7 @@ def summary_by_angle(rows: list[dict]) -> list[str]:
         ratios = [r["ratio"] for r in group]
         peers = Counter(r["versus"].split()[0] for r in group)
         lines.append(
-            f"| {theta:.0f}° | {len(group)} | {sum(r['share_over_1'] <= 0.01 for r in group)} | "
+            f"| {theta:.0f}° | {len(group)} | {sum(r['share_over_1'] <= LEVEL for r in group)} | "
             f"{sum(r['ratio'] <= r['bound'] for r in group)} (≤ {group[0]['bound']:g}) | "
             f"{median(ratios):.2f} | {min(ratios):.2f}–{max(ratios):.2f} | "
             + ", ".join(f"{name} {count}" for name, count in peers.most_common()) + " |")
@@ -82,7 +82,7 @@ def summary_by_angle(rows: list[dict]) -> list[str]:
 
 def markdown(rows: list[dict], args: argparse.Namespace) -> str:
     met = sum(r["met"] for r in rows)
-    accurate = sum(r["share_over_1"] <= 0.01 for r in rows)
+    accurate = sum(r["share_over_1"] <= LEVEL for r in rows)
     grazing = [r for r in rows if r["theta"] >= 75.0]
     lines = [
         f"`python benchmarks/bench_target.py --texture-size {args.texture_size} --side "

@@ -18,7 +18,8 @@
 // rk_cone_map: RG, R = height, G = g = c/(1 + c) of the conservative cone ratio c (1: no relief
 // rises anywhere), 16-bit unorm, G rounded down; (h, g) is one read, one fetch. The gain is
 // written in g, so c is never decoded: γ_c·V.z = g/(g·V.z + s·sin θ·(1 − g)). The exact cell
-// solve reads the same heights (R) with texelFetch, one patch read per cell.
+// solve reads the same heights (R), one patch read per cell (texelFetch, or textureGather
+// where RK_GATHER is defined).
 // silhouettes (reliefkit.methods.iterative_robust, "Silhouettes"): gaps against the bent height
 // Z = H + λ·(1 − H)², λ = q·t_max²/s; on a concave surface (λ < 0) the cone step is the drop at
 // which the faster-falling bent ray meets the cone; a step's check takes a line under the bent
@@ -148,7 +149,6 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     bool pending = false;  // an uncovered part kept for its exact solve: [pend_lo, pend_hi]
     float pend_hi = 0.0;
     float pend_lo = 0.0;
-    bool ended = false;    // the descent is over (a hit, a bracket, a miss or no fetches left)
     float rg = 0.0;       // r·(1 − g): the cone's side of γ_c's denominator, per fetch
     // The exact solve of the kept part sits outside the descent loop: its code is long, and a
     // SIMD group would otherwise carry it through every step. The descent leaves to run it
@@ -274,7 +274,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #endif
             landed = true;
         }
-        ended = !solve;
+        bool ended = !solve;  // the descent is over (a hit, a bracket, a miss or no fetches)
         if (pending) {
             // the kept part, before anything the descent found past it: a root there is the hit
             float root;
