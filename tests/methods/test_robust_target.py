@@ -8,6 +8,8 @@ default (``pom``, 8–32 layers) does not come close, so the check can fail.
 from __future__ import annotations
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import reliefkit as rk
 from reliefkit.evaluate.cost import WarpBench
@@ -52,3 +54,22 @@ def test_a_kept_part_is_solved_before_what_the_descent_found_past_it(theta):
     truth = rk.trace("exact", field, bench.uv, view, scale=0.1, reference=bench.reference)
     behind = (own.t < truth.t) & (field.distance_texels(own.uv, truth.uv) > 1.0)
     assert not behind.any(), f"{behind.mean():.2%} of rays past the visible crossing"
+
+
+@settings(max_examples=300, deadline=None)
+@given(g=st.floats(0.001, 0.999), gap=st.floats(1e-4, 1.0), r=st.floats(0.01, 20.0),
+       rise=st.floats(0.5, 2.0), cover=st.floats(1e-4, 1.0))
+def test_a_kept_part_leaves_out_only_what_the_landing_cone_covers(g, gap, r, rise, cover):
+    # the ray point u above the landing (horizontally u·r away, g·(gap + u·rise) high in the
+    # encoded cone's units) lies inside the cone below the returned u and outside above it
+    from reliefkit.methods.iterative_robust import _covered_back
+
+    def inside(u):
+        return g * (gap + u * rise) > u * r * (1.0 - g)
+
+    if inside(cover):
+        return  # a covered part is never kept
+    u = _covered_back(g, gap, r, rise, cover)
+    assert 0.0 <= u <= cover
+    assert inside(u * (1.0 - 1e-9))
+    assert not inside(u * (1.0 + 1e-6))

@@ -33,7 +33,8 @@ stops.
    deferred: nearly every such part holds no root, so the part is kept and the descent goes on
    from the landing as if it were covered; the parts of a run of failed checks are joined into
    one while it spans at most ``MERGE_TEXELS`` texels along the ray (a cell read once, not once
-   per part). The kept part is solved at the next covered landing, when a part would not join
+   per part), and without its lowest stretch, which the landing point's cone still covers
+   (below ``u = c_n·g_n/(r − c_n)``). The kept part is solved at the next covered landing, when a part would not join
    it, and once the descent has ended; a root in it is the hit, before anything the descent
    found past it. A SIMD group then leaves the descent once a run, not once a part, for the
    solve's code, which holds the group's other lanes idle while it runs.
@@ -130,6 +131,20 @@ def _height_cone(texture, wrap, u, v):
     return bilinear_rg(texture, wrap, u, v)
 
 
+@device
+def _covered_back(c, gap, r, rise, cover):
+    """How far above a landing its cone covers the ray backwards, in H, at most ``cover``.
+
+    The ray point ``u`` above the landing is inside the cone (no relief there) while
+    ``c·(gap + u·rise) > u·r·(1 − c)`` (``c`` encoded as g = c/(1 + c), ``rise`` a lower bound
+    on the ray's rise per unit of H over the part): below ``u = c·gap/(r·(1 − c) − c·rise)``.
+    """
+    den = r * (1.0 - c) - c * rise
+    if not den > 0.0:
+        return 0.0  # (the part would be covered whole: never asked)
+    return min(c * gap / den, cover)
+
+
 @kernel
 def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_steps,
             threshold, budget, overrelax, bend, silhouettes, t_out, fetches, iterations,
@@ -205,6 +220,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
         pending = False  # an uncovered part kept for its exact solve: [pend_lo, pend_hi]
         pend_hi = 0.0
         pend_lo = 0.0
+        keep_lo = 0.0  # the lower end of the last part found uncovered
         while True:
             solve = False  # leave the descent to solve the kept part
             covered = False  # left at a covered landing (else at a part too far to join)
@@ -236,6 +252,9 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                         # × (1 − g)
                         if cover > 0.0 and not c * (-d + cover * rise) > cover * r * (1.0 - c):
                             if cover * per_h <= solvable:
+                                # the landing point's cone still covers the part's lower end,
+                                # up to u above the landing: c·(g_n + u·rise) > u·r·(1 − c)
+                                keep_lo = t + t_max * _covered_back(c, -d, r, rise, cover)
                                 if pending and (pend_hi - t) * per_t > MERGE_TEXELS:
                                     solve = True  # too far from the kept part: solve it first
                                     break
@@ -244,7 +263,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                                 if not pending:
                                     pend_hi = top_a
                                 pending = True
-                                pend_lo = t
+                                pend_lo = keep_lo
                             else:
                                 # too long to solve: back to the cone's boundary (fetched
                                 # next), then a plain cone step from there
@@ -327,7 +346,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, refine_s
                     # made it leave (if it was one) is kept next
                     pending = not covered
                     pend_hi = top_a
-                    pend_lo = t
+                    pend_lo = keep_lo
                     skip = True
             if ended:
                 break

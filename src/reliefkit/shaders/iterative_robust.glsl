@@ -12,7 +12,8 @@
 //     ceil(2·budget)) cells) or the ray goes back to the boundary and takes a plain cone step;
 //     the solve is deferred: the part is kept (a run of them joined while it spans at most
 //     RK_MERGE_TEXELS texels) and the descent goes on from the landing; the kept part is
-//     solved at the next covered landing, when a part would not join it, and at the end;
+//     solved at the next covered landing, when a part would not join it, and at the end; a
+//     part is kept without its lowest stretch, which the landing point's cone still covers;
 //  5. once under the surface, the secant gain in the bracket (regula falsi, Illinois rule) until
 //     the bracket spans 2·budget texels or the last correction was under budget/2 texels.
 // rk_cone_map: RG, R = height, G = g = c/(1 + c) of the conservative cone ratio c (1: no relief
@@ -149,6 +150,11 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     bool pending = false;  // an uncovered part kept for its exact solve: [pend_lo, pend_hi]
     float pend_hi = 0.0;
     float pend_lo = 0.0;
+    // the last uncovered part's lowest stretch, covered by its landing point's cone: up to
+    // min(keep_num/keep_den, keep_cover) above pend_lo (in H)
+    float keep_num = 0.0;
+    float keep_den = 1.0;
+    float keep_cover = 0.0;
     float rg = 0.0;       // r·(1 − g): the cone's side of γ_c's denominator, per fetch
     // The exact solve of the kept part sits outside the descent loop: its code is long, and a
     // SIMD group would otherwise carry it through every step. The descent leaves to run it
@@ -183,11 +189,17 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #ifdef RK_SILHOUETTES
                     // the bent ray's rise per unit of H over the part, bounded below by a line
                     float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * cover;
-                    if (cover > 0.0 && !(hc.y * (cover * rise - d) > cover * rg)) {
 #else
-                    if (cover > 0.0 && !(hc.y * (cover - d) > cover * rg)) {
+                    float rise = 1.0;
 #endif
+                    if (cover > 0.0 && !(hc.y * (cover * rise - d) > cover * rg)) {
                         if (cover * per_h <= solvable_f) {
+                            // the landing point's cone still covers the part's lower end, up
+                            // to u = num/den above the landing (g·(g_n + u·rise) > u·r·(1 − g)):
+                            // divided where the part is solved, not in every step
+                            keep_num = -d * hc.y;
+                            keep_den = rg - hc.y * rise;
+                            keep_cover = cover;
                             if (pending && (pend_hi - t) * per_t > RK_MERGE_TEXELS) {
                                 solve = true;  // too far from the kept part: solve it first
                                 break;
@@ -278,7 +290,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         if (pending) {
             // the kept part, before anything the descent found past it: a root there is the hit
             float root;
-            if (rk_solve_segment(ray, pend_hi, pend_lo, merge_cells, root)) {
+            float covered_h = keep_den > 0.0 ? min(keep_num / keep_den, keep_cover) : 0.0;
+            if (rk_solve_segment(ray, pend_hi, pend_lo + t_max * covered_h, merge_cells, root)) {
                 t = root;
                 done = true;
                 bracket = false;
