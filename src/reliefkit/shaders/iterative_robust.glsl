@@ -27,9 +27,10 @@
 // ray (tangent or chord); the cell solve takes the bend (rk_solve_cell); a step below t_lo stops
 // there: the bottom of the volume is under the surface, leaving through the top a miss.
 #define RK_CELL_TEXTURE rk_cone_map
-// one safeguarded Newton step after the closed-form root: six moved the hits by at most 7e-6
-// texel (docs/results.md), and a SIMD group runs every step one of its lanes takes
-#define RK_POLISH_STEPS 1
+// no Newton step after the cell's closed-form root (cancellation-free): one moved the hits by
+// at most 2.6e-5 texel, on 0.04 % of the rays at most (docs/results.md), and its code ran for
+// every SIMD group that solved a part
+#define RK_POLISH_STEPS 0
 #include "include/ray.glsl"
 #include "include/conemap.glsl"
 #include "include/cells.glsl"
@@ -189,16 +190,20 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #ifdef RK_SILHOUETTES
                     // the bent ray's rise per unit of H over the part, bounded below by a line
                     float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * cover;
-#else
-                    float rise = 1.0;
-#endif
                     if (cover > 0.0 && !(hc.y * (cover * rise - d) > cover * rg)) {
+#else
+                    if (cover > 0.0 && !(hc.y * (cover - d) > cover * rg)) {
+#endif
                         if (cover * per_h <= solvable_f) {
                             // the landing point's cone still covers the part's lower end, up
                             // to u = num/den above the landing (g·(g_n + u·rise) > u·r·(1 − g)):
                             // divided where the part is solved, not in every step
                             keep_num = -d * hc.y;
+#ifdef RK_SILHOUETTES
                             keep_den = rg - hc.y * rise;
+#else
+                            keep_den = rg - hc.y;
+#endif
                             keep_cover = cover;
                             if (pending && (pend_hi - t) * per_t > RK_MERGE_TEXELS) {
                                 solve = true;  // too far from the kept part: solve it first
