@@ -34,10 +34,11 @@ stops.
    from the landing as if it were covered; the parts of a run of failed checks are joined into
    one while it spans at most ``MERGE_TEXELS`` texels along the ray (a cell read once, not once
    per part), and without its lowest stretch, which the landing point's cone still covers
-   (below ``u = c_n·g_n/(r − c_n)``). The kept part is solved at the next covered landing, when a part would not join
-   it, and once the descent has ended; a root in it is the hit, before anything the descent
-   found past it. A SIMD group then leaves the descent once a run, not once a part, for the
-   solve's code, which holds the group's other lanes idle while it runs.
+   (below ``u = c_n·g_n/(r − c_n)``). The kept part is solved at the next covered landing,
+   when a part would not join it, and once the descent has ended; a root in it is the hit,
+   before anything the descent found past it. A SIMD group then leaves the descent once a run,
+   not once a part, for the solve's code, which holds the group's other lanes idle while it
+   runs.
 5. **Refine inside the bracket** once a step lands under the surface: the last point above (its
    cone's boundary, in fact: the cone is empty) and the point below bracket the visible root; the
    same update with the secant gain ``γ = (t_a − t_b)/(s·(d_b − d_a))`` (regula falsi with the
