@@ -30,6 +30,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import reliefkit as rk
@@ -38,6 +39,7 @@ from reliefkit.evaluate.cost import (
     PEER_COUNTS,
     TARGET_SCALES,
     TARGET_THETAS,
+    TargetRow,
     WarpBench,
     cheapest,
     target_row,
@@ -137,25 +139,8 @@ def with_own(row: dict, own, peers: dict | None = None) -> dict:
     """``row`` (a stored case) with the method's figures replaced by ``own`` (a Cost) and the
     ratios and the verdict recomputed; ``peers`` (name: Cost or None) replaces those peers'
     results, and the cheapest peer is then chosen again."""
-    new = dict(row)
-    new.update(share_over_1=own.share_over, fetches_mean=own.fetches_mean,
-               fetches_block_max=own.fetches_block_max, fetches_max=own.fetches_max)
-    if peers:
-        new["peers"] = dict(row["peers"])
-        for name, cost in peers.items():
-            new["peers"][name] = None if cost is None else {
-                "setting": cost.label(), "block_max": cost.fetches_block_max,
-                "mean": cost.fetches_mean, "share_over_1": cost.share_over}
-        reaching = {n: p for n, p in new["peers"].items() if p is not None}
-        if not reaching:
-            raise ValueError("no peer reaches the level here: run the case in full")
-        best = min(reaching.values(), key=lambda p: p["block_max"])
-        new.update(versus=best["setting"], versus_block_max=best["block_max"],
-                   versus_mean=best["mean"], peer_reached=True)
-    new["ratio"] = own.fetches_block_max / max(new["versus_block_max"], 1e-9)
-    new["ratio_mean"] = own.fetches_mean / max(new["versus_mean"], 1e-9)
-    new["met"] = bool(own.share_over <= LEVEL and new["ratio"] <= new["bound"])
-    return new
+    target = replace(TargetRow.from_dict(row, level=LEVEL), own=own)
+    return (target.with_peers(peers) if peers else target).as_dict()
 
 
 def main() -> None:

@@ -166,8 +166,11 @@ def test_a_remeasured_peer_that_got_cheaper_is_compared_against():
     spec.loader.exec_module(target)
     from reliefkit.evaluate.cost import Cost
 
-    row = {"material": "sine", "theta": 60.0, "scale": 0.1, "bound": 1.0, "versus": "pom layers=8",
-           "versus_block_max": 8.0, "versus_mean": 7.0, "peer_reached": True,
+    row = {"material": "sine", "theta": 60.0, "scale": 0.1, "share_over_1": 0.0,
+           "fetches_mean": 9.0, "fetches_block_max": 12.0, "fetches_max": 40, "bound": 1.0,
+           "versus": "pom layers=8", "versus_block_max": 8.0, "versus_mean": 7.0,
+           "ratio": 1.5, "ratio_mean": 9.0 / 7.0, "met": False, "peer_reached": True,
+           "seconds": 3.0,
            "peers": {"pom": {"setting": "pom layers=8", "block_max": 8.0, "mean": 7.0,
                              "share_over_1": 0.01},
                      "cone": {"setting": "cone cone_steps=20", "block_max": 20.0, "mean": 19.0,
@@ -175,6 +178,8 @@ def test_a_remeasured_peer_that_got_cheaper_is_compared_against():
     own = Cost("iterative_robust", {}, 0.0, 0.1, 5.0, 6.0, 30)
     same = target.with_own(row, own)
     assert same["versus"] == "pom layers=8" and same["ratio"] == 6.0 / 8.0 and same["met"]
+    assert same["fetches_block_max"] == 6.0 and same["ratio_mean"] == 5.0 / 7.0
+    assert same["seconds"] == 3.0  # what the row held besides is kept
     cheaper = Cost("cone", {"cone_steps": 4}, 0.005, 0.2, 3.5, 4.0, 4)
     new = target.with_own(row, own, {"cone": cheaper})
     assert new["versus"] == "cone cone_steps=4" and new["versus_block_max"] == 4.0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -56,6 +58,35 @@ def test_target_row(bench):
     assert set(row.as_dict()["peers"]) == {"pom", "cone"}
     with pytest.raises(ValueError, match="no peer"):
         cost.target_row(bench, "bricks", 75.0, 0.1, peers=["nosuch"])
+    # a state file's line reads back as the same case
+    stored = json.loads(json.dumps(row.as_dict()))
+    again = cost.TargetRow.from_dict(stored)
+    assert again.as_dict() == stored
+    assert again.ratio == row.ratio and again.met == row.met and again.peers == row.peers
+
+
+def test_a_stored_case_reads_back_and_takes_new_peers():
+    own = cost.Cost("iterative_robust", {}, 0.0, 0.2, 5.0, 6.0, 30)
+    pom = cost.Cost("pom", {"layers": 256}, 0.3, 4.0, 60.0, 70.0, 256)
+    at_limit = cost.TargetRow("fbm", 85.0, 0.1, own, {"pom": None}, pom, 0.01, False,
+                              {"seconds": 2.5})
+    stored = json.loads(json.dumps(at_limit.as_dict()))
+    back = cost.TargetRow.from_dict(stored)
+    assert back.versus.label() == "pom layers=256" and back.versus.fetches_block_max == 70.0
+    assert not back.reached and back.extra == {"seconds": 2.5}
+    assert back.as_dict() == stored
+    with pytest.raises(ValueError, match="no peer reaches"):
+        back.with_peers({"pom": None})
+    secant = cost.Cost("secant", {"layers": 9}, 0.004, 0.5, 8.0, 10.0, 12)
+    joined = back.with_peers({"secant": secant})
+    assert joined.reached and joined.versus == secant and joined.ratio == 6.0 / 10.0
+    assert not joined.met  # 0.6 > 0.5 at 85°
+    # labels carry any parameter: numbers come back as numbers, other values as text
+    odd = cost.Cost("iterative_robust", {"budget": 1.5, "max_steps": 64, "reference": "top"},
+                    0.0, 0.1, 3.0, 4.0, 9)
+    assert cost.Cost.from_stored(odd.stored()) == odd
+    with pytest.raises(ValueError, match="label"):
+        cost.Cost.from_stored({"setting": "pom layers", "block_max": 1.0, "mean": 1.0})
 
 
 def test_fronts_follow_the_parameter(bench, tmp_path):

@@ -20,8 +20,9 @@ DESIGN §2 (units), §4 (the target); PEERS.md §5 (why the block maximum).
 
 from __future__ import annotations
 
+import ast
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Any
 
@@ -80,11 +81,38 @@ class Cost:
     error_p95: float
     fetches_mean: float
     fetches_block_max: float  # mean over 8×4 blocks of each block's maximum
-    fetches_max: int
+    fetches_max: float  # the largest count (an int; NaN where a stored form did not keep it)
 
     def label(self) -> str:
         params = " ".join(f"{k}={v}" for k, v in self.params.items())
         return f"{self.method} {params}".strip()
+
+    def stored(self) -> dict[str, Any]:
+        """The JSON form a target case keeps of a setting (:meth:`from_stored` reads it); a
+        figure not known (NaN) is left out."""
+        figures = {"block_max": self.fetches_block_max, "mean": self.fetches_mean,
+                   "share_over_1": self.share_over, "error_p95": self.error_p95,
+                   "max": self.fetches_max}
+        return {"setting": self.label(), **{k: v for k, v in figures.items() if v == v}}
+
+    @classmethod
+    def from_stored(cls, stored: dict[str, Any]) -> Cost:
+        """A setting back from :meth:`stored`'s form; the method and its parameters are read
+        from the label. A figure the form lacks (earlier state files kept no p95 error or
+        largest count, a case's cheapest peer at the limit no share either) reads NaN."""
+        method, *pairs = stored["setting"].split()
+        params: dict[str, Any] = {}
+        for pair in pairs:
+            key, sep, text = pair.partition("=")
+            if not sep:
+                raise ValueError(f"not a setting's label: {stored['setting']!r}")
+            try:
+                params[key] = ast.literal_eval(text)
+            except (ValueError, SyntaxError):
+                params[key] = text  # a string parameter (labels write it bare)
+        nan = float("nan")
+        return cls(method, params, stored.get("share_over_1", nan), stored.get("error_p95", nan),
+                   stored["mean"], stored["block_max"], stored.get("max", nan))
 
 
 class WarpBench:
@@ -198,18 +226,60 @@ class TargetRow:
 
     def as_dict(self) -> dict[str, Any]:
         return {"material": self.material, "theta": self.theta, "scale": self.scale,
-                "share_over_1": self.own.share_over, "fetches_mean": self.own.fetches_mean,
+                "share_over_1": self.own.share_over, "error_p95": self.own.error_p95,
+                "fetches_mean": self.own.fetches_mean,
                 "fetches_block_max": self.own.fetches_block_max,
                 "fetches_max": self.own.fetches_max, "versus": self.versus.label(),
                 "versus_block_max": self.versus.fetches_block_max,
                 "versus_mean": self.versus.fetches_mean, "peer_reached": self.reached,
                 "ratio": self.ratio, "ratio_mean": self.ratio_mean, "bound": self.bound,
                 "met": self.met,
-                "peers": {name: (None if c is None else
-                                 {"setting": c.label(), "block_max": c.fetches_block_max,
-                                  "mean": c.fetches_mean, "share_over_1": c.share_over})
+                "peers": {name: None if c is None else c.stored()
                           for name, c in self.peers.items()},
                 **self.extra}
+
+    @classmethod
+    def from_dict(cls, row: dict[str, Any], *, method: str = "iterative_robust",
+                  level: float = 0.01) -> TargetRow:
+        """A case back from :meth:`as_dict`'s form (a line of a state file), ``method`` at its
+        defaults; the ratios and the verdict are computed again, keys it does not know are
+        kept as ``extra``."""
+        nan = float("nan")
+        own = Cost(method, {}, row["share_over_1"], row.get("error_p95", nan),
+                   row["fetches_mean"], row["fetches_block_max"], row["fetches_max"])
+        peers = {name: None if p is None else Cost.from_stored(p)
+                 for name, p in row["peers"].items()}
+        versus = next((c for c in peers.values() if c is not None and c.label() == row["versus"]),
+                      None)
+        if versus is None:  # no peer reached the level: the cheapest at the limit
+            versus = Cost.from_stored({"setting": row["versus"],
+                                       "block_max": row["versus_block_max"],
+                                       "mean": row["versus_mean"]})
+        extra = {k: v for k, v in row.items() if k not in _ROW_KEYS}
+        return cls(row["material"], row["theta"], row["scale"], own, peers, versus, level,
+                   bool(row["peer_reached"]), extra)
+
+    def with_peers(self, peers: dict[str, Cost | None]) -> TargetRow:
+        """This case with those peers' results replaced (``None``: no setting reached the
+        level), compared against the cheapest peer again."""
+        merged = {**self.peers, **peers}
+        versus = _cheapest_of(merged.values())
+        if versus is None:
+            raise ValueError("no peer reaches the level here: run the case in full")
+        return replace(self, peers=merged, versus=versus, reached=True)
+
+
+#: the keys of :meth:`TargetRow.as_dict` it computes (the rest are its ``extra``)
+_ROW_KEYS = frozenset({"material", "theta", "scale", "share_over_1", "error_p95",
+                       "fetches_mean", "fetches_block_max", "fetches_max", "versus",
+                       "versus_block_max", "versus_mean", "peer_reached", "ratio", "ratio_mean",
+                       "bound", "met", "peers"})
+
+
+def _cheapest_of(costs: Iterable[Cost | None]) -> Cost | None:
+    """The reaching setting with the fewest block-max fetches (None where none reached)."""
+    return min((c for c in costs if c is not None), key=lambda c: c.fetches_block_max,
+               default=None)
 
 
 def target_row(bench: WarpBench, material: str, theta: float, scale: float, *,
@@ -227,12 +297,11 @@ def target_row(bench: WarpBench, material: str, theta: float, scale: float, *,
         best, measured = cheapest(bench, peer, theta, scale, level=level, limit=limit)
         found[peer] = best
         at_limit.extend(c for c in measured if c.params[PEER_COUNTS[peer]] == limit)
-    reaching = [c for c in found.values() if c is not None]
-    if reaching:
-        versus = min(reaching, key=lambda c: c.fetches_block_max)
-    else:
-        versus = min(at_limit, key=lambda c: c.fetches_block_max)
-    return TargetRow(material, theta, scale, own, found, versus, level, bool(reaching))
+    versus = _cheapest_of(found.values())
+    reached = versus is not None
+    if versus is None:
+        versus = _cheapest_of(at_limit)
+    return TargetRow(material, theta, scale, own, found, versus, level, reached)
 
 
 def target_rows(fields: Sequence[tuple[str, HeightField]], *,
