@@ -255,9 +255,10 @@ class TargetRow:
             versus = Cost.from_stored({"setting": row["versus"],
                                        "block_max": row["versus_block_max"],
                                        "mean": row["versus_mean"]})
-        extra = {k: v for k, v in row.items() if k not in _ROW_KEYS}
-        return cls(row["material"], row["theta"], row["scale"], own, peers, versus, level,
-                   bool(row["peer_reached"]), extra)
+        case = cls(row["material"], row["theta"], row["scale"], own, peers, versus, level,
+                   bool(row["peer_reached"]))
+        known = case.as_dict()
+        return replace(case, extra={k: v for k, v in row.items() if k not in known})
 
     def with_peers(self, peers: dict[str, Cost | None]) -> TargetRow:
         """This case with those peers' results replaced (``None``: no setting reached the
@@ -267,13 +268,6 @@ class TargetRow:
         if versus is None:
             raise ValueError("no peer reaches the level here: run the case in full")
         return replace(self, peers=merged, versus=versus, reached=True)
-
-
-#: the keys of :meth:`TargetRow.as_dict` it computes (the rest are its ``extra``)
-_ROW_KEYS = frozenset({"material", "theta", "scale", "share_over_1", "error_p95",
-                       "fetches_mean", "fetches_block_max", "fetches_max", "versus",
-                       "versus_block_max", "versus_mean", "peer_reached", "ratio", "ratio_mean",
-                       "bound", "met", "peers"})
 
 
 def _cheapest_of(costs: Iterable[Cost | None]) -> Cost | None:
