@@ -31,6 +31,10 @@
 // at most 2.6e-5 texel, on 0.04 % of the rays at most (docs/results.md), and its code ran for
 // every SIMD group that solved a part
 #define RK_POLISH_STEPS 0
+// the conservative cone map has level 0 only (its mips would average cones, which is not
+// conservative): read it there, whatever the sampler's mips; on llvmpipe a textureLod also skips
+// textureGrad's level computation in every step (docs/results.md)
+#define RK_CONE_LEVEL0
 #include "include/ray.glsl"
 #include "include/conemap.glsl"
 #include "include/cells.glsl"
