@@ -13,7 +13,7 @@ import textwrap
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from .. import glsl_literal
+from .. import glsl_literal, read
 from .source import Resource
 
 #: what a texture or uniform holds, its format and where it comes from, by name
@@ -133,6 +133,14 @@ def resource_lines(method: str, found: Sequence[Resource],
     return lines or ["- none: the method reads no texture."]
 
 
+def _level0_lines(method: str) -> list[str]:
+    """A line for a method whose shader reads its cone map at mip 0 always (``RK_CONE_LEVEL0``)."""
+    if "#define RK_CONE_LEVEL0" not in read(f"{method}.glsl"):
+        return []
+    return ["- The cone map is read at mip 0 whatever the sampling above (RK_CONE_LEVEL0): its mip "
+            "levels would average cones, which is not conservative; give it none."]
+
+
 def block(method: str, *, target_line: str, depth_map: bool, found: Sequence[Resource],
           declared: dict[str, str], signatures: Iterable[str], usage: Iterable[str],
           sampling: Iterable[str], fetch_count: bool = False,
@@ -167,6 +175,7 @@ def block(method: str, *, target_line: str, depth_map: bool, found: Sequence[Res
         *_CONVENTIONS.format(height=_DEPTH if depth_map else _HEIGHT,
                              counter=_COUNTER_ON if fetch_count else _COUNTER_OFF).splitlines(),
         *sampling,
+        *_level0_lines(method),
         "",
         "Textures and uniforms it reads:",
         *resource_lines(method, found, declared),
