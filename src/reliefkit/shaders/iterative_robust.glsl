@@ -148,8 +148,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float top_h = 1.0;  // its cone's boundary: the bracket's upper end, tightened
     bool landed = false;  // the point fetched next is a step's landing (else the top or a
                           // cone's boundary, where on or under the surface is the hit itself)
-    bool skip = false;    // step on from the landing unfetched (its part just kept, or the
-                          // kept part solved without a root)
+    bool skip = false;    // step on from the landing unfetched (the kept part solved without
+                          // a root)
     bool plain = false;   // after going back to a cone's boundary: one step without overrelax
     vec2 hc = vec2(0.0);
     bool pending = false;  // an uncovered part kept for its exact solve: [pend_lo, pend_hi]
@@ -214,25 +214,24 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                                 break;
                             }
                             // kept (joined to the part kept before), and the descent goes on
-                            // from the landing as if covered
+                            // from the landing as if covered, in this same iteration (one
+                            // without a fetch would still cost the whole SIMD group a step)
                             pend_hi = pending ? pend_hi : t_max * top_h;
                             pending = true;
                             pend_lo = t;
-                            skip = true;
+                        } else {
+                            // too long to solve: back to the cone's boundary (fetched next
+                            // pass), then a plain cone step from there
+                            ray_h = top_h;
+                            P = ray.p0 + (t_max * top_h) * ray.V.xy;
+                            landed = false;
+                            plain = true;
+#ifdef RK_SILHOUETTES
+                            at_end = false;
+#endif
                             continue;
                         }
-                        // too long to solve: back to the cone's boundary (fetched next pass),
-                        // then a plain cone step from there
-                        ray_h = top_h;
-                        P = ray.p0 + (t_max * top_h) * ray.V.xy;
-                        landed = false;
-                        plain = true;
-#ifdef RK_SILHOUETTES
-                        at_end = false;
-#endif
-                        continue;
-                    }
-                    if (pending) {
+                    } else if (pending) {
                         // covered: the run of uncovered parts is over; leave to solve it, then
                         // step on from this landing
                         solve = true;
