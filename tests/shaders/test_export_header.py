@@ -11,7 +11,7 @@ import reliefkit as rk
 from reliefkit.render import gl
 from reliefkit.shaders import glsl_literal
 from reliefkit.shaders.export import export, header
-from reliefkit.shaders.export.source import resources
+from reliefkit.shaders.export.source import compiled, resources
 
 METHODS = gl.shader_methods()
 
@@ -105,3 +105,14 @@ def test_texture_notes_match_how_the_shader_declares_them(method):
     for resource in resources(exported(method, "glsl330")):
         text = header.note(method, resource.name)
         assert ("ARRAY" in text) == ("Array" in resource.glsl_type), resource.name
+
+
+def test_a_conservative_cone_map_is_read_at_mip_0_whatever_the_sampling():
+    """A mip of a conservative cone map averages cones (wider than the narrowest): never read."""
+    reads = {r.name: r.reads for r in compiled("iterative_robust").found}
+    assert "textureLod" in reads["rk_cone_map"] and "textureGrad" not in reads["rk_cone_map"]
+    note = "The cone map is read at mip 0 whatever the sampling above"
+    assert note in " ".join(_comment(exported("iterative_robust", "glsl330")).split("\n// "))
+    # the relaxed map of `cone` may have mips: read with the pixel's footprint, and no such note
+    assert {r.name: r.reads for r in compiled("cone").found}["rk_cone_map"] == ("textureGrad",)
+    assert note not in " ".join(_comment(exported("cone", "glsl330")).split("\n// "))
