@@ -48,9 +48,10 @@ def linear_resolution(name: str, view: np.ndarray, s: float, shape: tuple[int, i
     if name == "cone":
         return t_max * 2.0 ** -defaults["binary_steps"]  # bisections of a cone step (≤ t_max)
     if name == "iterative_robust":
-        # it stops at |d| < threshold (|f| < threshold·s, |f'| ≥ V_h/2 on the planes here), on
-        # a bracket of 2·budget texels, or takes one step on a ray that short
-        return max(2 * defaults["threshold"] * t_max, texels(2 * defaults["budget"]))
+        # the landing's cell is solved exactly; a longer step that lands under the surface
+        # brackets the crossing within 2·budget texels; a ray that short takes one step; all of
+        # it on heights rounded to 16 bits (half a code: t_max·0.5/65535)
+        return max(1e-9 * t_max, texels(2 * defaults["budget"])) + t_max * 0.5 / 65535
     if name in {"exact", "maxmip"}:
         # DESIGN §5: to 1e-3 texel (maxmip solves the same per-cell quadratic)
         return max(1e-9 * t_max, texels(1e-3))

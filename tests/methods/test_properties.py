@@ -84,12 +84,13 @@ def own_residual_holds(name: str, field, hits, view, scale, params) -> np.ndarra
     if name == "steep":
         return d >= -eps  # the first sample under the surface
     if name == "iterative_robust":
-        # |d| < threshold, or a bracket of 2·budget texels around the estimate (which covers
-        # the whole of a ray that short)
+        # on the surface of the map it reads (the landing's cell solved exactly; its heights
+        # are 16-bit: half a code), or a bracket of 2·budget texels around the estimate (which
+        # covers the whole of a ray that short)
         rows, cols = field.shape
         texels_per_t = np.hypot(view[0] * cols, view[1] * rows)
         width = 2 * params["budget"] / texels_per_t if texels_per_t > 0 else np.inf
-        near = np.abs(d) < params["threshold"] + eps
+        near = np.abs(d) <= 0.5 / 65535 + eps
         short = np.full(hits.shape, (scale / view[2]) <= width)
         return near | short | bracket_within(field, hits, view, scale,
                                              min(width, scale / view[2]) * (1 + 1e-6) + 1e-12)

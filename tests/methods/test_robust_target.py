@@ -7,6 +7,7 @@ default (``pom``, 8–32 layers) does not come close, so the check can fail.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -57,19 +58,27 @@ def test_a_kept_part_is_solved_before_what_the_descent_found_past_it(theta):
 
 
 @settings(max_examples=300, deadline=None)
-@given(g=st.floats(0.001, 0.999), gap=st.floats(1e-4, 1.0), r=st.floats(0.01, 20.0),
-       rise=st.floats(0.5, 2.0), cover=st.floats(1e-4, 1.0))
-def test_a_kept_part_leaves_out_only_what_the_landing_cone_covers(g, gap, r, rise, cover):
-    # the ray point u above the landing (horizontally u·r away, g·(gap + u·rise) high in the
-    # encoded cone's units) lies inside the cone below the returned u and outside above it
-    from reliefkit.methods.iterative_robust import _covered_back
+@given(c=st.integers(-4, 12), velocity=st.floats(-2.0, 2.0).filter(lambda v: abs(v) > 1e-3),
+       p0=st.floats(-1.0, 2.0), wrap=st.booleans())
+def test_the_cells_a_step_lands_in_are_the_walks_cells(c, velocity, p0, wrap):
+    # the boundaries a step is placed by (the far side of the cell that holds the cone's
+    # boundary, the entry of a longer step's cell) are the exact walk's, clamped edges included
+    from reliefkit.methods._walk import _axis_step, _clamp_cell, _entry_t, _exit_t
+    from reliefkit.methods.iterative_robust import _cell_entry, _cell_exit
 
-    def inside(u):
-        return g * (gap + u * rise) > u * r * (1.0 - g)
-
-    if inside(cover):
-        return  # a covered part is never kept
-    u = _covered_back(g, gap, r, rise, cover)
-    assert 0.0 <= u <= cover
-    assert inside(u * (1.0 - 1e-9))
-    assert not inside(u * (1.0 + 1e-6))
+    n = 10
+    step = _axis_step(velocity, n, 1.0)
+    cell = _clamp_cell(c, n, wrap)
+    k, o = 1.0 / (n * velocity), p0 / velocity
+    walk_exit = _exit_t(cell, step, n, wrap, p0, velocity)
+    own_exit = _cell_exit(cell, step, n, wrap, k, o)
+    if walk_exit == -1.0:  # the walk's "never"
+        assert own_exit == -np.inf
+    else:
+        assert own_exit == pytest.approx(walk_exit, rel=1e-12, abs=1e-12)
+    walk_entry = _entry_t(cell, step, n, wrap, p0, velocity)
+    own_entry = _cell_entry(cell, step, n, wrap, k, o)
+    assert own_entry == pytest.approx(walk_entry, rel=1e-12, abs=1e-12) or \
+        (walk_entry == own_entry == np.inf)
+    if np.isfinite(own_exit) and np.isfinite(own_entry):
+        assert own_exit < own_entry  # the ray is in the cell between the two, going down

@@ -73,8 +73,7 @@ def test_constant_field_root_on_the_bent_ray(name, bend):
               "iterative": {"max_iterations": 400, "threshold": 1e-11},
               "cone": {"cone_steps": 60, "binary_steps": 40},
               "qdm": {"refinement_steps": 50},
-              "iterative_robust": {"budget": 1e-9, "threshold": 1e-12,
-                                   "refine_steps": 64}}.get(name, {})
+              "iterative_robust": {"budget": 1e-9}}.get(name, {})
     hits = rk.trace(name, f, uv, view, scale=s, reference="top", silhouettes=True,
                     bend=np.full(uv.shape[0], bend), **params)
     vh = view[:, 2]

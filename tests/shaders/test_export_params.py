@@ -33,7 +33,7 @@ def test_the_defaults_wrapper_passes_the_given_parameters(target, tmp_path):
 
 def test_the_three_js_module_carries_them_too():
     text = export("iterative_robust", "threejs", params={"budget": 2.0})
-    assert "return rk_iterative_robust(ray, 2.0, 1.3, 256, 16, 0.0001, false);" in text
+    assert "return rk_iterative_robust(ray, 2.0, 1.3, 256, false);" in text
     assert "budget = 2.0 (reliefkit's default 1.0)" in text
 
 

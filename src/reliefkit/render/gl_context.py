@@ -78,8 +78,13 @@ def program(fragment: str, method: str | None, defines: Mapping[str, Any] | None
         if frag_defines.get("RK_GATHER", True) and "GL_ARB_texture_gather" in ctx.extensions:
             version += "\n#extension GL_ARB_texture_gather : require"
             frag_defines["RK_GATHER"] = True
+            if "GL_ARB_gpu_shader5" in ctx.extensions:
+                # textureGather's component argument: a quad's every channel in one read each
+                version += "\n#extension GL_ARB_gpu_shader5 : require"
+                frag_defines["RK_GATHER_RG"] = True
         else:
             frag_defines.pop("RK_GATHER", None)
+            frag_defines.pop("RK_GATHER_RG", None)
         if method is None:
             fragment_source = shaders.plain(fragment, frag_defines, version=version)
         else:

@@ -6,89 +6,42 @@
 //  3. every step is the paper's update P += γ·d·w, H += γ·d·V.z; the conservative cone read with
 //     the height (no relief inside it) gives γ_c = c/(c·V.z + s·sin θ), the step to the cone's
 //     boundary (Kaneko's 1/V.z where the cone is wide);
-//  4. the step taken is `overrelax` cone steps, and at least `budget` texels along the ray; the
-//     part past the cone's boundary is covered by the landing point's cone when
-//     c_n·(g_n + u) > u·r, else solved exactly cell by cell (up to max(RK_SOLVE_CELLS,
-//     ceil(2·budget)) cells) or the ray goes back to the boundary and takes a plain cone step;
-//     the solve is deferred: the part is kept (a run of them joined while it spans at most
-//     RK_MERGE_TEXELS texels) and the descent goes on from the landing; the kept part is
-//     solved at the next covered landing, when a part would not join it, and at the end; a
-//     part is kept without its lowest stretch, which the landing point's cone still covers;
-//  5. once under the surface, the secant gain in the bracket (regula falsi, Illinois rule) until
-//     the bracket spans 2·budget texels or the last correction was under budget/2 texels.
-// rk_cone_map: RG, R = height, G = g = c/(1 + c) of the conservative cone ratio c (1: no relief
-// rises anywhere), 16-bit unorm, G rounded down; (h, g) is one read, one fetch. The gain is
-// written in g, so c is never decoded: γ_c·V.z = g/(g·V.z + s·sin θ·(1 − g)). The exact cell
-// solve reads the same heights (R), one patch read per cell (texelFetch, or textureGather
-// where RK_GATHER is defined).
-// silhouettes (reliefkit.methods.iterative_robust, "Silhouettes"): gaps against the bent height
-// Z = H + λ·(1 − H)², λ = q·t_max²/s; on a concave surface (λ < 0) the cone step is the drop at
-// which the faster-falling bent ray meets the cone; a step's check takes a line under the bent
-// ray (tangent or chord); the cell solve takes the bend (rk_solve_cell); a step below t_lo stops
-// there: the bottom of the volume is under the surface, leaving through the top a miss.
-#define RK_CELL_TEXTURE rk_cone_map
-// no Newton step after the cell's closed-form root (cancellation-free): one moved the hits by
-// at most 2.6e-5 texel, on 0.04 % of the rays at most (docs/results.md), and its code ran for
-// every SIMD group that solved a part
-#define RK_POLISH_STEPS 0
-// the conservative cone map has level 0 only (its mips would average cones, which is not
-// conservative): read it there, whatever the sampler's mips; on llvmpipe a textureLod also skips
-// textureGrad's level computation in every step (docs/results.md)
+//  4. each fetch reads the texel quad of the cell the point lies in (height and cone at the
+//     point, bilinear, and the cell's patch): a step lands just before the ray leaves the cell
+//     that holds the cone's boundary, so the part past the cone is solved exactly by the
+//     patch's quadratic, and a root there is the hit;
+//  5. where the cone step spans 2·budget texels, or the gap is within 2·budget texels and no
+//     check has failed since the cone was last that wide, a step that would leave the cell is
+//     `overrelax` cone steps instead (at most 2·budget texels past the cone, at least budget),
+//     verified by the landing's cone (c_n·(g_n + u) > u·r) or taken back to the cell's far
+//     side; landing under the surface, the crossing is the root of the landing's cell where the
+//     ray enters it above the surface, else the secant point of the step.
+// One loop pass per fetch, as the CPU kernel counts them. A fetch is one quad read: two
+// component gathers where the context has GL_ARB_gpu_shader5 (RK_GATHER_RG), else four
+// texelFetch of the RG texels (WebGL 2, the exported snippets).
 #define RK_CONE_LEVEL0
 #include "include/ray.glsl"
 #include "include/conemap.glsl"
 #include "include/cells.glsl"
 
-const int RK_SOLVE_CELLS = 2;
-// kept parts are joined while the joined part spans at most this many texels along the ray
-// (the CPU kernel's MERGE_TEXELS)
-const float RK_MERGE_TEXELS = 8.0;
+// how far past a cell boundary (texels along the ray) a point is taken to be in the next cell
+const float RK_NUDGE_TEXELS = 1e-3;
 
-// the largest root on [t_lo, t_hi], solving each cell the segment crosses (one fetch each); the
-// walk only finds the cell and its monotone piece, and the root is polished once after it (a
-// SIMD group then carries the polish once, not in every cell)
-bool rk_solve_segment(RkRay ray, float t_hi, float t_lo, int max_cells, out float t) {
-    bool wrap = u_wrap != 0;
-    ivec2 size = textureSize(RK_CELL_TEXTURE, 0);
-    int sx = rk_axis_step(ray.V.x, size.x, ray.t_max);
-    int sy = rk_axis_step(ray.V.y, size.y, ray.t_max);
-    // the cell at t_hi without rk_locate's correction: next to a boundary a cell's patch is
-    // extended by a rounding error, or the walk solves an empty part of the neighbour first
-    int cj = rk_cell_at(t_hi, size.x, wrap, ray.p0.x, ray.V.x);
-    int ci = rk_cell_at(t_hi, size.y, wrap, ray.p0.y, ray.V.y);
-    t = t_hi;
-    bool found = false;
-    vec3 poly = vec3(0.0);
-    vec2 piece = vec2(0.0);
-    for (int cells = 0; cells < max_cells; ++cells) {
-        float ex = rk_exit_t(cj, sx, size.x, wrap, ray.p0.x, ray.V.x);
-        float ey = rk_exit_t(ci, sy, size.y, wrap, ray.p0.y, ray.V.y);
-        float lo = min(max(max(ex, ey), t_lo), t_hi);
-        if (rk_cell_piece(ray, wrap, size, ci, cj, lo, t_hi, poly, piece)) {
-            found = true;
-            break;
-        }
-        if (lo <= t_lo) {
-            t = t_lo;
-            return false;
-        }
-        if (ex >= lo) {
-            cj += sx;
-        }
-        if (ey >= lo) {
-            ci += sy;
-        }
-        t_hi = lo;
-        t = t_hi;
-    }
-    if (found) {
-        t = rk_piece_root(poly, piece, t_hi);
-    }
-    return found;
+// Where the ray, going down, leaves (enters) cell c along one axis, -3e38 (3e38) for never: the
+// boundary between cells b − 1 and b is crossed at t = (b + 0.5)·k − o (k = 1/(n·V), o = p0/V),
+// and on a clamped field the cells −1 and n − 1 reach to infinity (as rk_exit_t has them).
+float rk_cell_exit(int c, int step, int n, bool wrap, float k, float o) {
+    bool never = step == 0 || (!wrap && (step > 0 ? c >= n - 1 : c <= -1));
+    return never ? -3.0e38 : (float(c) + (step > 0 ? 1.5 : 0.5)) * k - o;
+}
+
+float rk_cell_entry(int c, int step, int n, bool wrap, float k, float o) {
+    bool never = step == 0 || (!wrap && (step > 0 ? c <= -1 : c >= n - 1));
+    return never ? 3.0e38 : (float(c) + (step > 0 ? 0.5 : 1.5)) * k - o;
 }
 
 RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_steps,
-                          int refine_steps, float threshold, bool silhouettes) {
+                          bool silhouettes) {
     int before = rk_fetches;
 #ifdef RK_SILHOUETTES
     if (!silhouettes) {  // the straight ray: every bent formula below is then the flat one
@@ -100,19 +53,17 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float s = ray.s;
     float a = ray.V.z;
     float b = s * length(ray.V.xy);  // s·sin θ
-    vec2 w = s * ray.V.xy;
     float t_max = ray.t_max;
-    float inv_a = 1.0 / a;
     float r = b / a;  // uv travel per unit of ray height H
-    float per_t = length(ray.V.xy * vec2(textureSize(rk_cone_map, 0)));  // texels per unit t
+    ivec2 size = textureSize(rk_cone_map, 0);
+    vec2 fsize = vec2(size);
+    float per_t = length(ray.V.xy * fsize);  // texels per unit t
     float per_h = per_t * t_max;
 #ifdef RK_SILHOUETTES
     float lift = ray.bend * t_max * t_max / s;  // Z(H) = H + lift·(1 − H)²
     float t_end = ray.t_lo;
-    float h_end = t_end / t_max;
+    bool bottom = ray.reaches_bottom;
     if ((t_max - t_end) * per_t <= 2.0 * budget) {
-        // 1. on the bent ray: where it comes down to the height read at its middle (a miss
-        // where it turns above it)
         float h = rk_height_cone(ray.p0 + 0.5 * (t_end + t_max) * ray.V.xy).x;
         float t_h = rk_plane_crossing(ray, h);
         if (t_h < t_end) {
@@ -120,261 +71,195 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         }
         return rk_hit(min(t_h, t_max), rk_fetches - before, true);
     }
-    bool at_end = false;  // the ray is where it leaves the volume (t_end)
     bool missed = false;
 #else
+    float t_end = 0.0;
     if (per_h <= 2.0 * budget) {
-        // 1. any point of this ray is within budget of the hit; Kaneko's step from its middle
         float h = rk_height_cone(ray.p0 + 0.5 * t_max * ray.V.xy).x;
         return rk_hit(s * h / a, rk_fetches - before, true);
     }
 #endif
-    float floor_h = budget / per_h;  // the shortest step, budget texels along the ray
-    // the longest uncovered part solved exactly, in cells: a forced step's whole length
-    int solvable = max(RK_SOLVE_CELLS, int(ceil(2.0 * budget)));
-    float solvable_f = float(solvable);
+    bool wrap = u_wrap != 0;
+    // the cells' boundaries along each axis (rk_cell_exit)
+    int sx = rk_axis_step(ray.V.x, size.x, t_max);
+    int sy = rk_axis_step(ray.V.y, size.y, t_max);
+    vec2 kv = vec2(sx != 0 ? 1.0 / (fsize.x * ray.V.x) : 0.0,
+                   sy != 0 ? 1.0 / (fsize.y * ray.V.y) : 0.0);
+    vec2 ov = vec2(sx != 0 ? ray.p0.x / ray.V.x : 0.0, sy != 0 ? ray.p0.y / ray.V.y : 0.0);
+    float nudge = RK_NUDGE_TEXELS / per_t;
     float reach_h = 2.0 * budget / per_h;  // the most a step goes past its cone: 2·budget texels
-    float plain_h = min(floor_h, solvable_f / per_h);  // a plain step's forced part
-    int merge_cells = int(ceil(1.4142136 * max(RK_MERGE_TEXELS, solvable_f))) + 3;
-    // 2. the top of the relief volume; every pass of the descent makes one fetch
-    float ray_h = 1.0;
-    vec2 P = ray.p0 + t_max * ray.V.xy;
-    float t = t_max;
-    float d = -1.0;
+    float floor_h = budget / per_h;  // the shortest longer step: budget texels along the ray
+    float t_b = t_max;     // the point fetched next
+    float t_a = t_max;     // the ray is free of crossings on [t_a, t_max]
+    float t_exit = t_max;  // where the ray leaves the cell that holds t_a (the way back)
+    float t_p = t_max;     // the last point fetched above the surface, and its gap
+    float g_p = 0.0;
+    bool far = false;      // the landing is past the cell that holds t_a
+    bool creeping = false; // a longer step failed its check since the cone was last wide
+    bool at_end = false;   // the ray is where it leaves the volume
     bool done = false;
-    bool bracket = false;
-    float h_a = 1.0;    // where the last step started (fetched, above the surface)
-    float d_a = -1.0;   // its gap
-    float top_h = 1.0;  // its cone's boundary: the bracket's upper end, tightened
-    bool landed = false;  // the point fetched next is a step's landing (else the top or a
-                          // cone's boundary, where on or under the surface is the hit itself)
-    bool skip = false;    // step on from the landing unfetched (the kept part solved without
-                          // a root)
-    bool plain = false;   // after going back to a cone's boundary: one step without overrelax
-    vec2 hc = vec2(0.0);
-    bool pending = false;  // an uncovered part kept for its exact solve: [pend_lo, pend_hi]
-    float pend_hi = 0.0;
-    float pend_lo = 0.0;
-    // the last uncovered part's lowest stretch, covered by its landing point's cone: up to
-    // min(keep_num/keep_den, keep_cover) above pend_lo (in H)
-    float keep_num = 0.0;
-    float keep_den = 1.0;
-    float keep_cover = 0.0;
-    float rg = 0.0;       // r·(1 − g): the cone's side of γ_c's denominator, per fetch
-    // The exact solve of the kept part sits outside the descent loop: its code is long, and a
-    // SIMD group would otherwise carry it through every step. The descent leaves to run it
-    // once a run of uncovered parts (and comes back), or it runs after the descent. The
-    // fetches are the CPU kernel's, in its order. Only what a later step or the bracket needs
-    // is carried from step to step (ray parameters are t_max·H).
-    for (int pass = 0; pass < max_steps; ++pass) {
-        bool solve = false;
-        bool covered = false;  // the descent left at a covered landing, not at a new part
-        while (rk_fetches - before < max_steps) {
-            if (!skip) {
-                hc = rk_height_cone(P);
-#ifdef RK_SILHOUETTES
-                // the bottom of the volume is under the surface by definition
-                d = (at_end && ray.reaches_bottom)
-                    ? hc.x : hc.x - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
+    bool secant = false;   // the hit is the secant point t (else the root of the patch below)
+    float t = t_max;
+    vec3 poly = vec3(0.0);
+    vec2 piece = vec2(0.0);
+    float t_hi = t_max;
+    for (int n = 0; n < max_steps; ++n) {
+        int cj = rk_cell_at(t_b, size.x, wrap, ray.p0.x, ray.V.x);
+        int ci = rk_cell_at(t_b, size.y, wrap, ray.p0.y, ray.V.y);
+        RK_COUNT_FETCH;  // one texel quad
+#ifdef RK_GATHER_RG
+        vec2 corner = vec2(float(cj) + 1.0, float(ci) + 1.0) / fsize;
+        vec4 hs = textureGather(rk_cone_map, corner, 0);
+        vec4 cs = textureGather(rk_cone_map, corner, 1);
 #else
-                d = hc.x - ray_h;
+        int i0 = rk_texel_index(ci, size.y, wrap);
+        int j0 = rk_texel_index(cj, size.x, wrap);
+        int i1 = wrap ? (i0 + 1 == size.y ? 0 : i0 + 1) : clamp(ci + 1, 0, size.y - 1);
+        int j1 = wrap ? (j0 + 1 == size.x ? 0 : j0 + 1) : clamp(cj + 1, 0, size.x - 1);
+        vec2 q00 = texelFetch(rk_cone_map, ivec2(j0, i0), 0).rg;
+        vec2 q01 = texelFetch(rk_cone_map, ivec2(j1, i0), 0).rg;
+        vec2 q10 = texelFetch(rk_cone_map, ivec2(j0, i1), 0).rg;
+        vec2 q11 = texelFetch(rk_cone_map, ivec2(j1, i1), 0).rg;
+        vec4 hs = vec4(q10.x, q11.x, q01.x, q00.x);  // textureGather's order: x = (i1, j0), ...
+        vec4 cs = vec4(q10.y, q11.y, q01.y, q00.y);
 #endif
-                t = t_max * ray_h;  // (5) keeps t·V.z = s·H, as in `iterative`
-                if (d >= 0.0) {
-                    // under after a step: a bracket; on the surface at the top (h = 1) or at a
-                    // cone's boundary (the cone is empty): the hit itself
-                    bracket = landed;
-                    done = !landed;
-                    break;
-                }
-                rg = r - r * hc.y;
-                if (landed) {
-                    float cover = top_h - ray_h;  // the part the first cone missed
-                    // covered backwards by the landing point's cone: c·(g_n + u) > u·r, × (1 − g)
+        // the point's place in its cell, and the bilinear height and cone there
+        float px = (ray.p0.x + t_b * ray.V.x) * fsize.x - 0.5 - float(cj);
+        float py = (ray.p0.y + t_b * ray.V.y) * fsize.y - 0.5 - float(ci);
+        float h_top = hs.w + (hs.z - hs.w) * px;
+        float h = h_top + (hs.x + (hs.y - hs.x) * px - h_top) * py;
+        float c_top = cs.w + (cs.z - cs.w) * px;
+        float c = c_top + (cs.x + (cs.y - cs.x) * px - c_top) * py;
+        float ray_h = t_b / t_max;
 #ifdef RK_SILHOUETTES
-                    // the bent ray's rise per unit of H over the part, bounded below by a line
-                    float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * cover;
-                    if (cover > 0.0 && !(hc.y * (cover * rise - d) > cover * rg)) {
+        float d = (at_end && bottom) ? h : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
 #else
-                    if (cover > 0.0 && !(hc.y * (cover - d) > cover * rg)) {
+        float d = h - ray_h;
 #endif
-                        if (cover * per_h <= solvable_f) {
-                            // the landing point's cone still covers the part's lower end, up
-                            // to u = num/den above the landing (g·(g_n + u·rise) > u·r·(1 − g)):
-                            // divided where the part is solved, not in every step
-                            keep_num = -d * hc.y;
+        t = t_b;
+        if (far && d < 0.0) {
+            // 5. above the surface after a longer step: covered back to t_a by the landing's
+            // cone, or back to the far side of the cell that holds t_a
+            float u = (t_a - t_b) / t_max;
 #ifdef RK_SILHOUETTES
-                            keep_den = rg - hc.y * rise;
+            float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u;
 #else
-                            keep_den = rg - hc.y;
+            float rise = 1.0;
 #endif
-                            keep_cover = cover;
-                            if (pending && (pend_hi - t) * per_t > RK_MERGE_TEXELS) {
-                                solve = true;  // too far from the kept part: solve it first
-                                break;
-                            }
-                            // kept (joined to the part kept before), and the descent goes on
-                            // from the landing as if covered, in this same iteration (one
-                            // without a fetch would still cost the whole SIMD group a step)
-                            pend_hi = pending ? pend_hi : t_max * top_h;
-                            pending = true;
-                            pend_lo = t;
-                        } else {
-                            // too long to solve: back to the cone's boundary (fetched next
-                            // pass), then a plain cone step from there
-                            ray_h = top_h;
-                            P = ray.p0 + (t_max * top_h) * ray.V.xy;
-                            landed = false;
-                            plain = true;
+            if (!(c * (u * rise - d) > u * r * (1.0 - c))) {
+                t_b = t_exit;
+                far = false;
+                creeping = true;
+                at_end = false;
+                continue;
+            }
+        } else {
+            // 4. the part of [t_b, t_a] in the landing's cell, exactly (after a longer step
+            // that landed under the surface: from where the ray enters the cell)
+            t_hi = far ? min(rk_cell_entry(cj, sx, size.x, wrap, kv.x, ov.x),
+                             rk_cell_entry(ci, sy, size.y, wrap, kv.y, ov.y)) : t_a;
+            float bx = ray.V.x * fsize.x;
+            float by = ray.V.y * fsize.y;
+            float qx = px + (t_hi - t_b) * bx;
+            float qy = py + (t_hi - t_b) * by;
+            float ka = hs.z - hs.w;
+            float kb = hs.x - hs.w;
+            float kc = hs.w - hs.z - hs.x + hs.y;
+            float c0 = s * (hs.w + ka * qx + kb * qy + kc * qx * qy) - t_hi * a;
+            float c1 = s * (ka * bx + kb * by + kc * (qx * by + qy * bx)) - a;
+            float c2 = s * kc * bx * by;
 #ifdef RK_SILHOUETTES
-                            at_end = false;
+            float big_t = t_max - t_hi;
+            c0 -= ray.bend * big_t * big_t;
+            c1 += 2.0 * ray.bend * big_t;
+            c2 -= ray.bend;
 #endif
-                            continue;
-                        }
-                    } else if (pending) {
-                        // covered: the run of uncovered parts is over; leave to solve it, then
-                        // step on from this landing
-                        solve = true;
-                        covered = true;
-                        break;
+            poly = vec3(c0, c1, c2);
+            piece = vec2(0.0);
+            float lo = t_b - t_hi;
+            float hi = 0.0;
+            bool found = c0 >= 0.0;
+            if (!found && c2 != 0.0) {
+                float star = -c1 / (2.0 * c2);
+                if (lo < star && star < hi) {
+                    if (rk_poly(c0, c1, c2, star) >= 0.0) {
+                        piece = vec2(star, hi);
+                        found = true;
+                    } else {
+                        hi = star;
                     }
                 }
             }
-            skip = false;
-            // a point known above the surface, with nothing missed above it: the next step
-#ifdef RK_SILHOUETTES
-            if (at_end) {
-                missed = true;  // where the ray leaves the volume through its top
-                break;
+            if (!found && rk_poly(c0, c1, c2, lo) >= 0.0) {
+                piece = vec2(lo, hi);
+                found = true;
             }
-#endif
-            if (-d < threshold) {
+            if (found) {
+                // under already where the ray enters the cell: the crossing lies in the step's
+                // uncovered part, at most 2·budget texels; its secant point
+                secant = far && c0 >= 0.0;
+                t = clamp(t_b + (t_p - t_b) * d / (d + g_p), t_hi, t_a);
                 done = true;
                 break;
             }
-            // 3. the conservative cone step (its drop in H; hc.y = g = c/(1 + c), never
-            // decoded): γ_c·V.z·gap = gap·g/(g + r·(1 − g)); 4. the step taken: longer, at least
-            // budget texels along the ray; no overrelax where nothing rises anywhere (g = 1):
-            // the cone step lands on the highest plane, which the relief may touch
-            float drop_c;
-#ifdef RK_SILHOUETTES
-            if (lift < 0.0) {
-                // concave: the bent ray falls faster; the drop at which it meets the cone
-                float slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * hc.y + rg;
-                drop_c = -2.0 * hc.y * d
-                         / (slope + sqrt(slope * slope + 4.0 * lift * d * hc.y * hc.y));
-            } else {
-                drop_c = -d * hc.y / (hc.y + rg);
-            }
-#else
-            drop_c = -d * hc.y / (hc.y + rg);
-#endif
-            // after going back: a plain cone step, forced no further than can be solved
-            float drop = plain ? max(drop_c, plain_h)
-                               : max(min((hc.y >= 1.0 ? 1.0 : overrelax) * drop_c,
-                                         drop_c + reach_h), floor_h);
-            plain = false;
-            float step = -drop * inv_a;  // γ·d: the paper's update with this gain
-            d_a = d;
-            h_a = ray_h;
-            top_h = ray_h - drop_c;
-            P += step * w;          // the paper's update, formula (4)
-            ray_h += step * a;      // formula (5)
-#ifdef RK_SILHOUETTES
-            if (ray_h <= h_end) {
-                ray_h = h_end;
-                P = ray.p0 + t_end * ray.V.xy;
-                at_end = true;
-            }
-#else
-            if (ray_h <= 0.0) {
-                ray_h = 0.0;
-                P = ray.p0;
-            }
-#endif
-            landed = true;
         }
-        bool ended = !solve;  // the descent is over (a hit, a bracket, a miss or no fetches)
-        if (pending) {
-            // the kept part, before anything the descent found past it: a root there is the hit
-            float root;
-            float covered_h = keep_den > 0.0 ? min(keep_num / keep_den, keep_cover) : 0.0;
-            if (rk_solve_segment(ray, pend_hi, pend_lo + t_max * covered_h, merge_cells, root)) {
-                t = root;
-                done = true;
-                bracket = false;
 #ifdef RK_SILHOUETTES
-                missed = false;
-#endif
-                ended = true;
-            }
-            pending = false;
-            if (solve && !ended) {
-                // the descent goes on from the landing it left at, unfetched; the part that
-                // made it leave (if it was one) is kept next
-                pending = !covered;
-                pend_hi = t_max * top_h;
-                pend_lo = t;
-                skip = true;
-            }
-        }
-        if (ended) {
+        if (at_end) {
+            missed = true;  // where the ray leaves the volume through its top
             break;
         }
-    }
-    float t_a = t_max * h_a;
-    float top_a = t_max * top_h;
-    if (bracket) {
-        // 5. the secant gain inside [t_b, t_a]; the root lies below the cone's boundary
-        float t_b = t;
-        float d_b = d;
-        int side = 0;
-        float estimate = t_b + (t_a - t_b) * d_b / (d_b - d_a);
-        if (d_b < threshold) {
-            estimate = t_b;
-            done = true;
-        }
-        for (int i = 0; i < refine_steps; ++i) {
-            if (done || (min(t_a, top_a) - t_b) * per_t <= 2.0 * budget) {
-                done = true;
-                break;
-            }
-            float t_s = estimate;
-#ifdef RK_SILHOUETTES
-            d = rk_height_cone(ray.p0 + t_s * ray.V.xy).x - rk_ray_height(ray, t_s) / s;
-#else
-            d = rk_height_cone(ray.p0 + t_s * ray.V.xy).x - t_s * a / s;
 #endif
-            if (abs(d) < threshold) {
-                estimate = t_s;
-                done = true;
-                break;
-            }
-            if (d >= 0.0) {  // under: the new lower end
-                t_b = t_s;
-                d_b = d;
-                if (side == 1) {
-                    d_a *= 0.5;
-                }
-                side = 1;
-            } else {
-                t_a = t_s;
-                d_a = d;
-                top_a = t_s;
-                if (side == -1) {
-                    d_b *= 0.5;
-                }
-                side = -1;
-            }
-            estimate = t_b + (t_a - t_b) * d_b / (d_b - d_a);
-            if (abs(estimate - t_s) * per_t <= 0.5 * budget) {
-                done = true;
-                break;
-            }
+        float gap = -d;
+        float drop_c;  // 3. the conservative cone step (its drop in H)
+#ifdef RK_SILHOUETTES
+        if (lift < 0.0) {
+            float slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * c * a + b * (1.0 - c);
+            drop_c = 2.0 * c * gap * a
+                     / (slope + sqrt(slope * slope - 4.0 * lift * gap * (c * a) * (c * a)));
+        } else {
+            drop_c = c * gap * a / (c * a + b * (1.0 - c));
         }
-        t = clamp(estimate, t_b, min(t_a, top_a));
+#else
+        drop_c = c * gap * a / (c * a + b * (1.0 - c));
+#endif
+        t_p = t_b;
+        g_p = gap;
+        t_a = t_b - drop_c * t_max;  // the paper's update with the cone's gain, formula (5)
+        if (t_a - nudge <= t_end) {
+            t_a = max(t_a, t_end);
+            t_b = t_end;
+            far = false;
+            at_end = true;
+            continue;
+        }
+        // 4. the far side of the cell that holds the cone's boundary
+        float cell_exit = max(
+            rk_cell_exit(rk_cell_at(t_a - nudge, size.x, wrap, ray.p0.x, ray.V.x), sx, size.x,
+                         wrap, kv.x, ov.x),
+            rk_cell_exit(rk_cell_at(t_a - nudge, size.y, wrap, ray.p0.y, ray.V.y), sy, size.y,
+                         wrap, kv.y, ov.y));
+        if (cell_exit <= t_end) {
+            // the cell reaches the end of the volume: its patch holds the rest of the ray
+            t_b = t_end;
+            far = false;
+            at_end = true;
+            continue;
+        }
+        t_exit = cell_exit + 0.5 * nudge;
+        // 5. a longer step where the cone is wide or the surface near
+        bool wide = drop_c * per_h >= 2.0 * budget;
+        creeping = creeping && !wide;
+        bool near = gap * per_h <= 2.0 * budget;
+        float drop = max(min((c >= 1.0 ? 1.0 : overrelax) * drop_c, drop_c + reach_h),
+                         drop_c + floor_h);
+        float t_long = t_p - drop * t_max;
+        far = t_long < t_exit && (wide || (near && !creeping));
+        at_end = far && t_long <= t_end;
+        t_b = far ? max(t_long, t_end) : t_exit;
     }
-    // one loop step per fetch, as the CPU kernel counts them
+    if (done && !secant) {
+        t = rk_piece_root(poly, piece, t_hi);
+    }
 #ifdef RK_SILHOUETTES
     if (missed) {
         return rk_miss(t_end, rk_fetches - before);
