@@ -21,10 +21,10 @@ CONVENTIONS = ("TOWARD the eye", "V.z > 0", "ref_factor", "Texel centres and row
 
 #: how each dialect declares a texture (the name is group 1)
 TEXTURE_DECLARATIONS = {
-    "glsl330": r"^uniform (?:highp )?sampler\w* (\w+);",
-    "gles300": r"^uniform (?:highp )?sampler\w* (\w+);",
-    "hlsl": r"^Texture\w*<float4> (\w+);",
-    "msl": r"\btexture\w*<float> (\w+)\b",
+    "glsl330": r"^uniform (?:highp )?u?sampler\w* (\w+);",
+    "gles300": r"^uniform (?:highp )?u?sampler\w* (\w+);",
+    "hlsl": r"^Texture\w*<(?:float4|uint4)> (\w+);",
+    "msl": r"\btexture\w*<(?:float|uint)> (\w+)\b",
     "wgsl": r"^var (\w+): texture_\w+",
 }
 
@@ -107,12 +107,15 @@ def test_texture_notes_match_how_the_shader_declares_them(method):
         assert ("ARRAY" in text) == ("Array" in resource.glsl_type), resource.name
 
 
-def test_a_conservative_cone_map_is_read_at_mip_0_whatever_the_sampling():
-    """A mip of a conservative cone map averages cones (wider than the narrowest): never read."""
+def test_a_conservative_cone_map_is_read_unfiltered_at_level_0():
+    """A mip or a filter of a conservative cone map averages cones (wider than the narrowest):
+    `iterative_robust` reads its texel quads packed, unfiltered, and its header says how."""
     reads = {r.name: r.reads for r in compiled("iterative_robust").found}
-    assert "textureLod" in reads["rk_cone_map"] and "textureGrad" not in reads["rk_cone_map"]
-    note = "The cone map is read at mip 0 whatever the sampling above"
-    assert note in " ".join(_comment(exported("iterative_robust", "glsl330")).split("\n// "))
-    # the relaxed map of `cone` may have mips: read with the pixel's footprint, and no such note
+    assert set(reads["rk_cone_map"]) <= {"texelFetch", "textureGather", "textureSize"}
+    assert "texelFetch" in reads["rk_cone_map"]
+    text = re.sub(r"\s+", " ", _comment(exported("iterative_robust", "glsl330")).replace("//", ""))
+    assert "uploaded PACKED: one R32UI texel per texel" in text
+    assert "no filtering and no mips" in text
+    assert "uniform highp usampler2D rk_cone_map;" in exported("iterative_robust", "glsl330")
+    # the relaxed map of `cone` may have mips: read with the pixel's footprint
     assert {r.name: r.reads for r in compiled("cone").found}["rk_cone_map"] == ("textureGrad",)
-    assert note not in " ".join(_comment(exported("cone", "glsl330")).split("\n// "))

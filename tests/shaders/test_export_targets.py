@@ -49,11 +49,12 @@ def test_translation_keeps_no_entry_point(method, target):
 @pytest.mark.parametrize("method", METHODS)
 def test_hlsl_declares_textures_as_texture_and_sampler_state(method):
     text = exported(method, "hlsl")
-    textures = re.findall(r"^Texture2D(?:Array)?<float4> (\w+);$", text, re.MULTILINE)
+    textures = re.findall(r"^Texture2D(?:Array)?<(?:float4|uint4)> (\w+);$", text,
+                          re.MULTILINE)
     samplers = re.findall(r"^SamplerState sampler(\w+);$", text, re.MULTILINE)
     assert textures == samplers  # Unity pairs sampler<name> with the texture <name>
     assert "register(" not in text  # the engine's compiler assigns the slots
-    glsl_samplers = re.findall(r"^uniform (?:highp )?sampler2D(?:Array)? (\w+);", exported(
+    glsl_samplers = re.findall(r"^uniform (?:highp )?u?sampler2D(?:Array)? (\w+);", exported(
         method, "glsl330"), re.MULTILINE)
     assert set(textures) <= set(glsl_samplers)
 

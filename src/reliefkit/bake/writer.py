@@ -139,6 +139,7 @@ def _texture_entry(spec: TextureMap, names: Sequence[str]) -> dict[str, Any]:
         "mipmaps": spec.mipmaps,
         "wrap": "REPEAT" if spec.wrap else "CLAMP_TO_EDGE",
         "rounding": spec.rounding,
+        "upload": spec.upload,
         "levels": [{"file": name, "size": [int(level.shape[1]), int(level.shape[0])]}
                    for name, level in zip(names, spec.levels, strict=True)],
         "describe": spec.describe(),

@@ -119,6 +119,12 @@ class TextureMap:
         How the values were rounded to the encoding and why that is safe (for headers).
     layout : {"2d", "array"}
         A 2-D texture with mips, or a 2-D texture array (one layer per level).
+    upload : {"channels", "packed"}
+        How the GPU holds it: one channel per named channel, in ``encoding``; or ``packed``,
+        two ``unorm16`` channels in one 32-bit unsigned integer texel (``R32UI``: the first
+        channel's code in the low 16 bits, the second's in the high; the bytes of an RG16 texel
+        as they lie in memory), read with ``texelFetch``/``textureGather`` and decoded in the
+        shader: a texel quad's every channel in one gather.
     """
 
     uniform: str
@@ -131,10 +137,15 @@ class TextureMap:
     wrap: bool = True
     rounding: str = "nearest"
     layout: Literal["2d", "array"] = "2d"
+    upload: Literal["channels", "packed"] = "channels"
 
     def __post_init__(self) -> None:
         if not self.levels:
             raise ValueError(f"texture {self.uniform!r} has no levels")
+        if self.upload == "packed" and (self.encoding != "unorm16" or len(self.channels) != 2
+                                        or self.filtering != "nearest"):
+            raise ValueError(f"texture {self.uniform!r}: a packed upload holds two unorm16 "
+                             "channels, read without filtering")
         for level in self.levels:
             if level.dtype != np.float32:
                 raise ValueError(f"texture {self.uniform!r}: levels must be float32")
@@ -164,6 +175,11 @@ class TextureMap:
         mips = {"none": "no mips", "auto": "standard mips",
                 "levels": f"{len(self.levels)} explicit levels"}[self.mipmaps]
         kind = "2-D array" if self.layout == "array" else "2-D"
+        if self.upload == "packed":
+            return (f"{self.uniform}: {kind}, R32UI (RG16 codes packed: {self.channels[0]} in "
+                    f"bits 0-15, {self.channels[1]} in bits 16-31), no filtering; {mips}, "
+                    f"{'REPEAT' if self.wrap else 'CLAMP_TO_EDGE'}; {self.decode}; "
+                    f"{self.rounding}")
         return (f"{self.uniform}: {kind}, {fmt[self.encoding]}, {what}; {mips}, "
                 f"{self.filtering} filtering, {'REPEAT' if self.wrap else 'CLAMP_TO_EDGE'}; "
                 f"{self.decode}; {self.rounding}")

@@ -337,10 +337,13 @@ def _prepare(field, **params):
 def _textures(field, data):
     texture, _ = data
     return (TextureMap("rk_cone_map", (texture,), "unorm16", ("height", "cone ratio"),
-                       "h = R; conservative cone ratio c = G/(1 - G) (horizontal texture units "
-                       "per unit of normalised height; G = 1: no relief rises anywhere)",
-                       wrap=field.wrap, rounding="height to nearest; G rounded down (a cone "
-                       "never wider than built)"),)
+                       "h = (texel & 0xFFFF)/65535; encoded cone G = (texel >> 16)/65535, the "
+                       "conservative cone ratio c = G/(1 - G) (horizontal texture units per unit "
+                       "of normalised height; G = 1: no relief rises anywhere); both bilinear "
+                       "from a texel quad, in the shader",
+                       filtering="nearest", wrap=field.wrap,
+                       rounding="height to nearest; G rounded down (a cone never wider than "
+                       "built)", upload="packed"),)
 
 
 def _kernel(field, rays, prepared, *, max_steps, budget, overrelax, silhouettes):

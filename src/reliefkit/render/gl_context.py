@@ -67,8 +67,9 @@ def program(fragment: str, method: str | None, defines: Mapping[str, Any] | None
 
     ``glue`` replaces the registry-made uniforms and ``RK_TRACE`` call (a shader that is not
     a registered method, such as the benchmark's baseline). Where the driver has
-    ``GL_ARB_texture_gather`` it is enabled and ``RK_GATHER`` defined (a cell's four texels in
-    one read, ``include/cells.glsl``) unless ``defines`` sets ``RK_GATHER`` to ``False``.
+    ``GL_ARB_texture_gather`` it is enabled and ``RK_GATHER`` and ``RK_GATHER_PACKED`` defined (a
+    cell's four texels in one read, ``include/cells.glsl``, and a packed map's texel quad in one,
+    ``iterative_robust.glsl``) unless ``defines`` sets ``RK_GATHER`` to ``False``.
     """
     key = (fragment, method, tuple(sorted((defines or {}).items())), vertex, glue)
     if key not in _PROGRAMS:
@@ -78,13 +79,12 @@ def program(fragment: str, method: str | None, defines: Mapping[str, Any] | None
         if frag_defines.get("RK_GATHER", True) and "GL_ARB_texture_gather" in ctx.extensions:
             version += "\n#extension GL_ARB_texture_gather : require"
             frag_defines["RK_GATHER"] = True
-            if "GL_ARB_gpu_shader5" in ctx.extensions:
-                # textureGather's component argument: a quad's every channel in one read each
-                version += "\n#extension GL_ARB_gpu_shader5 : require"
-                frag_defines["RK_GATHER_RG"] = True
+            # a packed (R32UI) map's texel quad in one gather too; the exports read it with
+            # texelFetch (SPIRV-Cross writes no HLSL gather of an integer texture)
+            frag_defines["RK_GATHER_PACKED"] = True
         else:
             frag_defines.pop("RK_GATHER", None)
-            frag_defines.pop("RK_GATHER_RG", None)
+            frag_defines.pop("RK_GATHER_PACKED", None)
         if method is None:
             fragment_source = shaders.plain(fragment, frag_defines, version=version)
         else:
@@ -208,6 +208,14 @@ def map_texture(spec):
         return np.ascontiguousarray(codes(level, spec.encoding)).tobytes()
 
     rows, cols = spec.shape
+    if spec.upload == "packed":
+        # two 16-bit codes a texel, the first in the low half: R32UI, read unfiltered
+        level = np.ascontiguousarray(codes(spec.levels[0], spec.encoding)).astype(np.uint32)
+        packed = np.ascontiguousarray(level[..., 0] | (level[..., 1] << 16))
+        texture = ctx.texture((cols, rows), 1, packed.tobytes(), dtype="u4", alignment=1)
+        texture.repeat_x = texture.repeat_y = spec.wrap
+        texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        return texture
     dtype = _MAP_DTYPES[spec.encoding]
     if spec.layout == "array":
         payload = b"".join(data(level) for level in spec.levels)

@@ -16,16 +16,56 @@
 //     verified by the landing's cone (c_n·(g_n + u) > u·r) or taken back to the cell's far
 //     side; landing under the surface, the crossing is the root of the landing's cell where the
 //     ray enters it above the surface, else the secant point of the step.
-// One loop pass per fetch, as the CPU kernel counts them. A fetch is one quad read: two
-// component gathers where the context has GL_ARB_gpu_shader5 (RK_GATHER_RG), else four
-// texelFetch of the RG texels (WebGL 2, the exported snippets).
-#define RK_CONE_LEVEL0
+// One loop pass per fetch, as the CPU kernel counts them. A fetch is one texel quad of the map,
+// uploaded packed (R32UI: the 16-bit height in the low half of each texel, the 16-bit encoded
+// cone in the high half): one textureGather where reliefkit's runtime has GL_ARB_texture_gather
+// (RK_GATHER_PACKED), else four texelFetch (the exports: WebGL 2, GLSL, and through SPIR-V,
+// whose HLSL has no gather of an integer texture).
 #include "include/ray.glsl"
-#include "include/conemap.glsl"
 #include "include/cells.glsl"
+
+uniform highp usampler2D rk_cone_map;  // highp: ES has no default precision for it
 
 // how far past a cell boundary (texels along the ray) a point is taken to be in the next cell
 const float RK_NUDGE_TEXELS = 1e-3;
+
+// The texel quad of cell (ci, cj) — heights in .xyzw, encoded cones in the second vec4 — in
+// textureGather's order: x = (i1, j0), y = (i1, j1), z = (i0, j1), w = (i0, j0).
+void rk_cone_quad(int ci, int cj, ivec2 size, bool wrap, out vec4 hs, out vec4 cs) {
+    RK_COUNT_FETCH;  // one texel quad
+#ifdef RK_GATHER_PACKED
+    uvec4 q = textureGather(rk_cone_map, vec2(float(cj) + 1.0, float(ci) + 1.0) / vec2(size));
+#else
+    int i0 = rk_texel_index(ci, size.y, wrap);
+    int j0 = rk_texel_index(cj, size.x, wrap);
+    int i1 = wrap ? (i0 + 1 == size.y ? 0 : i0 + 1) : clamp(ci + 1, 0, size.y - 1);
+    int j1 = wrap ? (j0 + 1 == size.x ? 0 : j0 + 1) : clamp(cj + 1, 0, size.x - 1);
+    uvec4 q = uvec4(texelFetch(rk_cone_map, ivec2(j0, i1), 0).r,
+                    texelFetch(rk_cone_map, ivec2(j1, i1), 0).r,
+                    texelFetch(rk_cone_map, ivec2(j1, i0), 0).r,
+                    texelFetch(rk_cone_map, ivec2(j0, i0), 0).r);
+#endif
+    hs = vec4(q & 0xFFFFu) * (1.0 / 65535.0);
+    cs = vec4(q >> 16u) * (1.0 / 65535.0);
+}
+
+// The bilinear value of a quad at the point (px, py) of its cell (the CPU's bilinear_rg).
+float rk_quad_bilinear(vec4 v, float px, float py) {
+    float top = v.w + (v.z - v.w) * px;
+    return top + (v.x + (v.y - v.x) * px - top) * py;
+}
+
+// The bilinear height at uv p (one quad read): rule 1's single fetch.
+float rk_cone_map_height(vec2 p, ivec2 size, bool wrap) {
+    vec2 x = p * vec2(size) - 0.5;
+    vec2 cell = floor(x);
+    int cj = wrap ? int(cell.x) : clamp(int(cell.x), -1, size.x - 1);
+    int ci = wrap ? int(cell.y) : clamp(int(cell.y), -1, size.y - 1);
+    vec4 hs;
+    vec4 cs;
+    rk_cone_quad(ci, cj, size, wrap, hs, cs);
+    return rk_quad_bilinear(hs, x.x - float(cj), x.y - float(ci));
+}
 
 // Where the ray, going down, leaves (enters) cell c along one axis, -3e38 (3e38) for never: the
 // boundary between cells b − 1 and b is crossed at t = (b + 0.5)·k − o (k = 1/(n·V), o = p0/V),
@@ -57,6 +97,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float r = b / a;  // uv travel per unit of ray height H
     ivec2 size = textureSize(rk_cone_map, 0);
     vec2 fsize = vec2(size);
+    bool wrap = u_wrap != 0;
     float per_t = length(ray.V.xy * fsize);  // texels per unit t
     float per_h = per_t * t_max;
 #ifdef RK_SILHOUETTES
@@ -64,7 +105,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float t_end = ray.t_lo;
     bool bottom = ray.reaches_bottom;
     if ((t_max - t_end) * per_t <= 2.0 * budget) {
-        float h = rk_height_cone(ray.p0 + 0.5 * (t_end + t_max) * ray.V.xy).x;
+        float h = rk_cone_map_height(ray.p0 + 0.5 * (t_end + t_max) * ray.V.xy, size, wrap);
         float t_h = rk_plane_crossing(ray, h);
         if (t_h < t_end) {
             return rk_miss(t_end, rk_fetches - before);
@@ -75,11 +116,10 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #else
     float t_end = 0.0;
     if (per_h <= 2.0 * budget) {
-        float h = rk_height_cone(ray.p0 + 0.5 * t_max * ray.V.xy).x;
+        float h = rk_cone_map_height(ray.p0 + 0.5 * t_max * ray.V.xy, size, wrap);
         return rk_hit(s * h / a, rk_fetches - before, true);
     }
 #endif
-    bool wrap = u_wrap != 0;
     // the cells' boundaries along each axis (rk_cell_exit)
     int sx = rk_axis_step(ray.V.x, size.x, t_max);
     int sy = rk_axis_step(ray.V.y, size.y, t_max);
@@ -106,30 +146,14 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     for (int n = 0; n < max_steps; ++n) {
         int cj = rk_cell_at(t_b, size.x, wrap, ray.p0.x, ray.V.x);
         int ci = rk_cell_at(t_b, size.y, wrap, ray.p0.y, ray.V.y);
-        RK_COUNT_FETCH;  // one texel quad
-#ifdef RK_GATHER_RG
-        vec2 corner = vec2(float(cj) + 1.0, float(ci) + 1.0) / fsize;
-        vec4 hs = textureGather(rk_cone_map, corner, 0);
-        vec4 cs = textureGather(rk_cone_map, corner, 1);
-#else
-        int i0 = rk_texel_index(ci, size.y, wrap);
-        int j0 = rk_texel_index(cj, size.x, wrap);
-        int i1 = wrap ? (i0 + 1 == size.y ? 0 : i0 + 1) : clamp(ci + 1, 0, size.y - 1);
-        int j1 = wrap ? (j0 + 1 == size.x ? 0 : j0 + 1) : clamp(cj + 1, 0, size.x - 1);
-        vec2 q00 = texelFetch(rk_cone_map, ivec2(j0, i0), 0).rg;
-        vec2 q01 = texelFetch(rk_cone_map, ivec2(j1, i0), 0).rg;
-        vec2 q10 = texelFetch(rk_cone_map, ivec2(j0, i1), 0).rg;
-        vec2 q11 = texelFetch(rk_cone_map, ivec2(j1, i1), 0).rg;
-        vec4 hs = vec4(q10.x, q11.x, q01.x, q00.x);  // textureGather's order: x = (i1, j0), ...
-        vec4 cs = vec4(q10.y, q11.y, q01.y, q00.y);
-#endif
+        vec4 hs;
+        vec4 cs;
+        rk_cone_quad(ci, cj, size, wrap, hs, cs);
         // the point's place in its cell, and the bilinear height and cone there
         float px = (ray.p0.x + t_b * ray.V.x) * fsize.x - 0.5 - float(cj);
         float py = (ray.p0.y + t_b * ray.V.y) * fsize.y - 0.5 - float(ci);
-        float h_top = hs.w + (hs.z - hs.w) * px;
-        float h = h_top + (hs.x + (hs.y - hs.x) * px - h_top) * py;
-        float c_top = cs.w + (cs.z - cs.w) * px;
-        float c = c_top + (cs.x + (cs.y - cs.x) * px - c_top) * py;
+        float h = rk_quad_bilinear(hs, px, py);
+        float c = rk_quad_bilinear(cs, px, py);
         float ray_h = t_b / t_max;
 #ifdef RK_SILHOUETTES
         float d = (at_end && bottom) ? h : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));

@@ -55,14 +55,17 @@ RESOURCE_NOTES: dict[str, str] = {
 METHOD_RESOURCE_NOTES: dict[tuple[str, str], str] = {
     ("iterative_robust", "rk_cone_map"): (
         "the conservative cone map (no relief inside any cone; each texel keeps the narrowest "
-        "cone of its 3x3 neighbourhood; reliefkit.materials.conemap): R = height (always "
-        "height), G = g = c/(1 + c) of the cone ratio c (horizontal texture units per unit of "
-        "normalised height; G = 1: nothing rises anywhere). Written by `reliefkit bake`. "
-        "Format: RG16 unorm, R to the nearest code, G rounded down, never up (a wider cone may "
-        "step past a crossing), as reliefkit's GL backend uploads it; the exact cell solve "
-        "reads R with texelFetch (with one textureGather per cell where RK_GATHER is "
-        "defined). Bilinear filtering, the height map's addressing, level 0 "
-        "(mip levels average cones, which is not conservative)."),
+        "cone of its 3x3 neighbourhood; reliefkit.materials.conemap), uploaded PACKED: one "
+        "R32UI texel per texel, bits 0-15 = the 16-bit height code (always height), bits 16-31 "
+        "= the 16-bit code of g = c/(1 + c) of the cone ratio c (horizontal texture units per "
+        "unit of normalised height; g = 1: nothing rises anywhere); the shader decodes both "
+        "and interpolates them itself. Written by `reliefkit bake` as an RG16 unorm file (R "
+        "to the nearest code, G rounded down, never up: a wider cone may step past a crossing); "
+        "upload those 32 bits a texel unchanged as R32UI (the bytes of an RG16 texel), as "
+        "reliefkit's GL backend and its three.js module do. Each fetch reads one cell's texel "
+        "quad: four texelFetch here (one textureGather in reliefkit's own runtime), so it needs "
+        "no filtering and no mips (a mip would average cones, which is not conservative); "
+        "the height map's addressing."),
 }
 
 _READS = {
@@ -70,7 +73,8 @@ _READS = {
     "textureGrad": "filtered reads with the pixel's footprint (mips)",
     "textureLod": "filtered reads at mip 0",
     "texelFetch": "exact texel reads (no filtering)",
-    "textureGather": "exact reads of a cell's four texels (textureGather, where RK_GATHER is)",
+    "textureGather": "exact reads of a cell's four texels (textureGather, where RK_GATHER or "
+                     "RK_GATHER_PACKED is)",
     "textureSize": "size queries",
 }
 
@@ -133,14 +137,6 @@ def resource_lines(method: str, found: Sequence[Resource],
     return lines or ["- none: the method reads no texture."]
 
 
-def _level0_lines(method: str) -> list[str]:
-    """A line for a method whose shader reads its cone map at mip 0 always (``RK_CONE_LEVEL0``)."""
-    if "#define RK_CONE_LEVEL0" not in read(f"{method}.glsl"):
-        return []
-    return ["- The cone map is read at mip 0 whatever the sampling above (RK_CONE_LEVEL0): its mip "
-            "levels would average cones, which is not conservative; give it none."]
-
-
 def block(method: str, *, target_line: str, depth_map: bool, found: Sequence[Resource],
           declared: dict[str, str], signatures: Iterable[str], usage: Iterable[str],
           sampling: Iterable[str], fetch_count: bool = False,
@@ -175,7 +171,6 @@ def block(method: str, *, target_line: str, depth_map: bool, found: Sequence[Res
         *_CONVENTIONS.format(height=_DEPTH if depth_map else _HEIGHT,
                              counter=_COUNTER_ON if fetch_count else _COUNTER_OFF).splitlines(),
         *sampling,
-        *_level0_lines(method),
         "",
         "Textures and uniforms it reads:",
         *resource_lines(method, found, declared),

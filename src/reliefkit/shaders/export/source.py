@@ -80,7 +80,8 @@ class Resource:
 
     @property
     def is_texture(self) -> bool:
-        return self.glsl_type.startswith("sampler")
+        # a float, unsigned (usampler2D) or signed (isampler2D) texture
+        return self.glsl_type.lstrip("ui").startswith("sampler")
 
 
 def check(method: str) -> None:

@@ -20,7 +20,8 @@ from .source import COMMENT, compiled, drop_stub, program
 _UNIFORM = re.compile(
     r"^uniform\s+(?:(highp|mediump|lowp)\s+)?(\w+)\s+(\w+)\s*;", re.MULTILINE)
 _TEXTURES = {"sampler2D": "texture2D", "sampler2DArray": "texture2DArray",
-             "sampler3D": "texture3D", "samplerCube": "textureCube"}
+             "sampler3D": "texture3D", "samplerCube": "textureCube",
+             "usampler2D": "utexture2D", "isampler2D": "itexture2D"}
 _BINDING = re.compile(r"^@group\((\d+)\) @binding\((\d+)\)\s*\nvar(<\w+>)? (\w+): ([^;]+);",
                       re.MULTILINE)
 

@@ -62,8 +62,42 @@ function textureFormat(stride) {
   return { 1: THREE.RedFormat, 2: THREE.RGFormat, 4: THREE.RGBAFormat }[stride];
 }
 
+// A packed map (the sidecar's upload "packed"): each texel's two 16-bit codes in one R32UI
+// texel, the first channel in the low half; read unfiltered (texelFetch) by the shader.
+async function loadPackedTexture(base, entry) {
+  const url = new URL(entry.levels[0].file, base).href;
+  const png = decodePng(new Uint8Array(await fetchBytes(url)));
+  const { width, height, data } = png;
+  if (png.depth !== 16 || png.channels < 2) {
+    throw new Error(`reliefkit: ${url} must be a 16-bit PNG of two channels (packed upload)`);
+  }
+  const packed = new Uint32Array(width * height);
+  for (let y = 0; y < height; y++) {
+    const source = (height - 1 - y) * width;  // the file's top row is the highest v
+    for (let x = 0; x < width; x++) {
+      const k = (source + x) * png.channels;
+      packed[y * width + x] = (data[k] | (data[k + 1] << 16)) >>> 0;
+    }
+  }
+  const texture = new THREE.DataTexture(packed, width, height, THREE.RedIntegerFormat,
+    THREE.UnsignedIntType);
+  texture.internalFormat = 'R32UI';
+  texture.flipY = false;
+  texture.generateMipmaps = false;
+  texture.unpackAlignment = 4;
+  texture.magFilter = texture.minFilter = THREE.NearestFilter;
+  texture.wrapS = texture.wrapT = wrapMode(entry.wrap);
+  texture.colorSpace = THREE.NoColorSpace;
+  texture.name = entry.uniform;
+  texture.needsUpdate = true;
+  return texture;
+}
+
 // One texture as the sidecar describes it: encoding, channels, layout, mips, filtering, wrap.
 async function loadTexture(base, entry) {
+  if (entry.upload === 'packed') {
+    return loadPackedTexture(base, entry);
+  }
   const channels = entry.channels.length;
   const files = entry.levels ? entry.levels.map((level) => level.file) : [entry.file];
   const levels = await Promise.all(files.map(
