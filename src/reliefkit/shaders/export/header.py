@@ -13,7 +13,7 @@ import textwrap
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from .. import glsl_literal, read
+from .. import glsl_literal
 from .source import Resource
 
 #: what a texture or uniform holds, its format and where it comes from, by name
