@@ -95,6 +95,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float b = s * length(ray.V.xy);  // s·sin θ
     float t_max = ray.t_max;
     float r = b / a;  // uv travel per unit of ray height H
+    float inv_t_max = 1.0 / t_max;
     ivec2 size = textureSize(rk_cone_map, 0);
     vec2 fsize = vec2(size);
     bool wrap = u_wrap != 0;
@@ -154,7 +155,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float py = (ray.p0.y + t_b * ray.V.y) * fsize.y - 0.5 - float(ci);
         float h = rk_quad_bilinear(hs, px, py);
         float c = rk_quad_bilinear(cs, px, py);
-        float ray_h = t_b / t_max;
+        float ray_h = t_b * inv_t_max;
 #ifdef RK_SILHOUETTES
         float d = (at_end && bottom) ? h : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
 #else
@@ -164,7 +165,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         if (far && d < 0.0) {
             // 5. above the surface after a longer step: covered back to t_a by the landing's
             // cone, or back to the far side of the cell that holds t_a
-            float u = (t_a - t_b) / t_max;
+            float u = (t_a - t_b) * inv_t_max;
 #ifdef RK_SILHOUETTES
             float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u;
 #else
