@@ -88,6 +88,18 @@ def test_iterative_methods_match_the_cpu_statistically(method, material):
     assert abs(gpu.fetches.mean() / cpu.fetches.mean() - 1.0) <= 0.02
 
 
+@pytest.mark.parametrize("budget", [0.5, 3.0])
+def test_iterative_robust_budgets_match_the_cpu(budget):
+    # below a texel the longer steps shorten; above one the landings pass cells taken as empty
+    field = bricks()
+    uv, view = rays(theta=(45.0, 75.0, 85.0))
+    cpu = rk.trace("iterative_robust", field, uv, view, scale=0.1, budget=budget)
+    gpu = gl.trace("iterative_robust", field, uv, view, scale=0.1, budget=budget)
+    error = field.distance_texels(gpu.uv, cpu.uv)
+    assert np.mean(error <= 0.05) >= 0.99
+    assert np.mean(gpu.fetches == cpu.fetches) >= 0.99
+
+
 def test_iterative_is_exact_on_a_flat_field():
     # h constant: d shrinks by (1 − V_h) per step (DESIGN §4), so the GPU's fetch count is known.
     field = rk.HeightField(np.full((16, 16), 0.5))

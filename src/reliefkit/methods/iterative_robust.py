@@ -39,6 +39,11 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    there. A landing under the surface brackets the visible crossing within the step's
    uncovered part (at most ``2·budget`` texels): the root of the landing's cell where the ray
    enters that cell above the surface, else the secant point of the step.
+6. **A budget over a texel** moves each other landing on by ``budget − 1`` texels, to the far
+   side of the cell that holds that point: the cells it passes are taken as empty (a bump
+   thinner than that may be missed, the error accepted), the landing's cell is solved as in 4.
+   At the default (one texel) nothing is skipped; this is what the error budget trades
+   (``reliefkit tune`` picks it per texture).
 
 There is no threshold on ``|d|`` (the paper's method stops below one): a ray that passes a hair
 above the surface has not met it, and the cell's quadratic tells the two apart. ``converged`` is
@@ -215,6 +220,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         g_p = 0.0
         far = False  # the landing is past the cell holding t_a: [its cell's entry, t_a] open
         creeping = False  # a longer step failed its check since the cone was last wide
+        skipped = False  # the landing passed cells taken as empty (6.: a budget over a texel)
         at_end = False  # the ray is where it leaves the volume (t_end)
         n_fetch = 0
         t = t_max
@@ -233,7 +239,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             else:
                 d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
             t = t_b
-            if far and d < 0.0:
+            if far and d < 0.0 and not skipped:
                 # 5. above the surface after a longer step: covered back to t_a by the landing
                 # point's cone, c·(g_n + u·rise) > u·r (× (1 − g)), or back to the cell's far side
                 u = (t_a - t_b) / t_max
@@ -309,11 +315,29 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                        drop_c + floor_h)
             t_long = t_p - drop * t_max
             far = t_long < t_exit and (wide or (near and not creeping))
+            skipped = False
             if far:
                 t_b = max(t_long, t_end)
                 at_end = t_long <= t_end
             else:
                 t_b = t_exit
+                if budget > 1.0:
+                    # 6. a budget over a texel: the landing moves on to the far side of the cell
+                    # that holds the point budget − 1 texels past the cone's boundary; the cells
+                    # between are taken as empty (the error accepted), the landing's is solved
+                    t_skip = t_a - (budget - 1.0) / per_t
+                    e_skip = t_end
+                    if t_skip - nudge > t_end:
+                        e_skip = max(
+                            _cell_exit(_cell_at(t_skip - nudge, cols, wrap, pu, du), sx, cols,
+                                       wrap, kx, ox),
+                            _cell_exit(_cell_at(t_skip - nudge, rows, wrap, pv, dv), sy, rows,
+                                       wrap, ky, oy))
+                    if e_skip < t_exit - nudge:
+                        far = True
+                        skipped = True
+                        at_end = e_skip <= t_end
+                        t_b = t_end if at_end else e_skip + 0.5 * nudge
         if missed:
             t = t_end
         t_out[k] = min(max(t, t_end), t_max)
@@ -374,7 +398,9 @@ register(Method(
     params=(
         Param("budget", 1.0, "the accepted error in texels: a longer step goes at most "
               "2·budget texels past its cone and is taken where the cone step or the gap spans "
-              "2·budget texels; a crossing it brackets is returned to within that", minimum=0.0),
+              "2·budget texels, a crossing it brackets is returned to within that; over a "
+              "texel, the other steps pass budget − 1 texels of cells taken as empty",
+              minimum=0.0),
         Param("overrelax", 1.3, "a longer step is this many cone steps, verified by the cone at "
               "the landing point", minimum=1.0, maximum=4.0),
         Param("max_steps", 256, "fetches at most (a cap on the lanes' tail)",

@@ -15,7 +15,9 @@
 //     `overrelax` cone steps instead (at most 2·budget texels past the cone, at least budget),
 //     verified by the landing's cone (c_n·(g_n + u) > u·r) or taken back to the cell's far
 //     side; landing under the surface, the crossing is the root of the landing's cell where the
-//     ray enters it above the surface, else the secant point of the step.
+//     ray enters it above the surface, else the secant point of the step;
+//  6. with a budget over a texel, a step's landing moves on by budget − 1 texels (to the far side
+//     of the cell that holds that point), the cells it passes taken as empty.
 // One loop pass per fetch, as the CPU kernel counts them. A fetch is one texel quad of the map,
 // uploaded packed (R32UI: the 16-bit height in the low half of each texel, the 16-bit encoded
 // cone in the high half): one textureGather where reliefkit's runtime has GL_ARB_texture_gather
@@ -137,6 +139,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float g_p = 0.0;
     bool far = false;      // the landing is past the cell that holds t_a
     bool creeping = false; // a longer step failed its check since the cone was last wide
+    bool skipped = false;  // the landing passed cells taken as empty (6.: a budget over a texel)
     bool at_end = false;   // the ray is where it leaves the volume
     bool done = false;
     bool secant = false;   // the hit is the secant point t (else the root of the patch below)
@@ -162,7 +165,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float d = h - ray_h;
 #endif
         t = t_b;
-        if (far && d < 0.0) {
+        if (far && d < 0.0 && !skipped) {
             // 5. above the surface after a longer step: covered back to t_a by the landing's
             // cone, or back to the far side of the cell that holds t_a
             float u = (t_a - t_b) * inv_t_max;
@@ -281,6 +284,27 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         far = t_long < t_exit && (wide || (near && !creeping));
         at_end = far && t_long <= t_end;
         t_b = far ? max(t_long, t_end) : t_exit;
+        skipped = false;
+        if (!far && budget > 1.0) {
+            // 6. a budget over a texel: the landing moves on to the far side of the cell that
+            // holds the point budget − 1 texels past the cone's boundary; the cells between are
+            // taken as empty (the error accepted), the landing's is solved
+            float t_skip = t_a - (budget - 1.0) / per_t;
+            float e_skip = t_end;
+            if (t_skip - nudge > t_end) {
+                e_skip = max(
+                    rk_cell_exit(rk_cell_at(t_skip - nudge, size.x, wrap, ray.p0.x, ray.V.x), sx,
+                                 size.x, wrap, kv.x, ov.x),
+                    rk_cell_exit(rk_cell_at(t_skip - nudge, size.y, wrap, ray.p0.y, ray.V.y), sy,
+                                 size.y, wrap, kv.y, ov.y));
+            }
+            if (e_skip < t_exit - nudge) {
+                far = true;
+                skipped = true;
+                at_end = e_skip <= t_end;
+                t_b = at_end ? t_end : e_skip + 0.5 * nudge;
+            }
+        }
     }
     if (done && !secant) {
         t = rk_piece_root(poly, piece, t_hi);
