@@ -67,8 +67,9 @@ def add_parser(sub) -> None:
                         f"(default {tuning.ANGLES}: 0-30, 30-60, 60-75, 75-85)")
     parser.add_argument("--budget", default=None, metavar="TEXELS[,TEXELS...]",
                         help="the error budgets (texels) that iterative_robust's budget "
-                        "parameter is measured at: the error it accepts, which sets its "
-                        "shortest step and where its refinement stops; a larger budget is "
+                        "parameter is measured at: the error it accepts, which sets how far "
+                        "a longer step may go past its cone and, over a texel, how many "
+                        "texels of cells a landing passes unread; a larger budget is "
                         "cheaper and less exact (default "
                         f"{','.join(f'{b:g}' for b in tuning.BUDGETS)})")
     parser.add_argument("--methods", nargs="+", default=None, metavar="METHOD",
