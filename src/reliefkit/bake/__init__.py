@@ -4,7 +4,7 @@
 OpenGL or DirectX convention), the albedo, every texture each chosen method declares
 (:class:`~reliefkit.materials.maps.TextureMap`: cone maps, max-mip chains, … as 8/16-bit PNG or
 OpenEXR, one file per level) and a JSON sidecar that names each file with its uniform, encoding,
-channels, decode, filtering, mips and rounding, beside the scale, the conventions and each
+channels, decode, filtering, mips, rounding and upload, beside the scale, the conventions and each
 method's parameters. :func:`load` reads such a folder back into a
 :class:`~reliefkit.HeightField` and the maps, so a test (or a user) can trace the very texels an
 engine samples. Both work from the TextureMap description alone: a method with new maps is baked

@@ -96,7 +96,7 @@ def read_texture(folder: Path, entry: dict[str, Any]) -> TextureMap:
     return TextureMap(entry["uniform"], levels, entry["encoding"], channels, entry["decode"],
                       filtering=entry["filtering"], mipmaps=entry["mipmaps"],
                       wrap=entry["wrap"] == "REPEAT", rounding=entry["rounding"],
-                      layout=entry["layout"], upload=entry.get("upload", "channels"))
+                      layout=entry["layout"], upload=entry["upload"])
 
 
 def load(folder: str | os.PathLike[str]) -> Baked:

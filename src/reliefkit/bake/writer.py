@@ -26,8 +26,8 @@ from . import files
 
 #: the sidecar's file name in a baked folder
 SIDECAR = "reliefkit-bake.json"
-#: the sidecar's format tag and version
-FORMAT, VERSION = "reliefkit-bake", 1
+#: the sidecar's format tag and version (2: each texture says how it is uploaded, ``upload``)
+FORMAT, VERSION = "reliefkit-bake", 2
 #: texture file names of the height, normal and albedo maps (``reliefkit render --material
 #: DIR`` reads a baked folder too)
 HEIGHT_FILE, ALBEDO_FILE = "height.png", "albedo.png"
