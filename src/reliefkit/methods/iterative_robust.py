@@ -256,7 +256,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                     continue
             else:
                 # 4. the part of [t_b, t_a] in the landing's cell, exactly (after a longer step
-                # that landed under the surface: from the cell's entry)
+                # that landed under the surface, or a step that passed cells (6.): from the
+                # cell's entry)
                 t_hi = t_a
                 if far:
                     t_hi = min(_cell_entry(cj, sx, cols, wrap, kx, ox),

@@ -183,7 +183,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             }
         } else {
             // 4. the part of [t_b, t_a] in the landing's cell, exactly (after a longer step
-            // that landed under the surface: from where the ray enters the cell)
+            // that landed under the surface, or a step that passed cells (6.): from where the
+            // ray enters the cell)
             t_hi = far ? min(rk_cell_entry(cj, sx, size.x, wrap, kv.x, ov.x),
                              rk_cell_entry(ci, sy, size.y, wrap, kv.y, ov.y)) : t_a;
             float bx = ray.V.x * fsize.x;
