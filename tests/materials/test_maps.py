@@ -47,3 +47,15 @@ def test_gl_upload_reads_back_the_quantised_levels():
         texture.release()
     assert spec.nbytes == 2 * (level0.size + level1.size)
     assert "16-bit unorm" in spec.describe()
+
+
+def test_a_packed_upload_is_two_16_bit_channels_of_one_level_read_unfiltered():
+    level = np.zeros((4, 4, 2), dtype=np.float32)
+    packed = TextureMap("m", (level,), "unorm16", ("a", "b"), "d", filtering="nearest",
+                        upload="packed")
+    assert "R32UI" in packed.describe() and packed.nbytes == 4 * 4 * 4
+    for bad in ({"filtering": "linear"}, {"encoding": "unorm8"}, {"mipmaps": "auto"}):
+        kwargs = {"filtering": "nearest", "upload": "packed", **bad}
+        encoding = kwargs.pop("encoding", "unorm16")
+        with pytest.raises(ValueError, match="packed upload"):
+            TextureMap("m", (level,), encoding, ("a", "b"), "d", **kwargs)

@@ -143,9 +143,10 @@ class TextureMap:
         if not self.levels:
             raise ValueError(f"texture {self.uniform!r} has no levels")
         if self.upload == "packed" and (self.encoding != "unorm16" or len(self.channels) != 2
-                                        or self.filtering != "nearest"):
+                                        or self.filtering != "nearest" or self.layout != "2d"
+                                        or self.mipmaps != "none" or len(self.levels) != 1):
             raise ValueError(f"texture {self.uniform!r}: a packed upload holds two unorm16 "
-                             "channels, read without filtering")
+                             "channels of one 2-D level, read without filtering")
         for level in self.levels:
             if level.dtype != np.float32:
                 raise ValueError(f"texture {self.uniform!r}: levels must be float32")
