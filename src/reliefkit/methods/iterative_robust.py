@@ -221,7 +221,6 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         far = False  # the landing is past the cell holding t_a: [its cell's entry, t_a] open
         creeping = False  # a longer step failed its check since the cone was last wide
         skipped = False  # the landing passed cells taken as empty (6.: a budget over a texel)
-        at_end = False  # the ray is where it leaves the volume (t_end)
         n_fetch = 0
         t = t_max
         done = False
@@ -232,6 +231,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             h, c = bilinear_rg(texture, wrap, pu + t_b * du, pv + t_b * dv)
             n_fetch += 1
             ray_h = t_b / t_max
+            at_end = t_b <= t_end  # the ray is where it leaves the volume
             if not silhouettes:
                 d = h - ray_h
             elif at_end and bottom:
@@ -252,7 +252,6 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                     t_b = t_exit
                     far = False
                     creeping = True
-                    at_end = False
                     continue
             else:
                 # 4. the part of [t_b, t_a] in the landing's cell, exactly (after a longer step
@@ -293,7 +292,6 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                 t_a = max(t_a, t_end)
                 t_b = t_end
                 far = False
-                at_end = True
                 continue
             # 4. the far side of the cell that holds the cone's boundary
             ex = _cell_exit(_cell_at(t_a - nudge, cols, wrap, pu, du), sx, cols, wrap, kx, ox)
@@ -302,7 +300,6 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                 # the cell reaches the end of the volume: its patch holds the rest of the ray
                 t_b = t_end
                 far = False
-                at_end = True
                 continue
             t_exit = max(ex, ey) + 0.5 * nudge
             # 5. a longer step where the cone is wide or the surface near (none where nothing
@@ -319,7 +316,6 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             skipped = False
             if far:
                 t_b = max(t_long, t_end)
-                at_end = t_long <= t_end
             else:
                 t_b = t_exit
                 if budget > 1.0:
@@ -337,8 +333,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                     if e_skip < t_exit - nudge:
                         far = True
                         skipped = True
-                        at_end = e_skip <= t_end
-                        t_b = t_end if at_end else e_skip + 0.5 * nudge
+                        t_b = e_skip + 0.5 * nudge if e_skip > t_end else t_end
         if missed:
             t = t_end
         t_out[k] = min(max(t, t_end), t_max)

@@ -61,8 +61,8 @@ float rk_quad_bilinear(vec4 v, float px, float py) {
 float rk_cone_map_height(vec2 p, ivec2 size, bool wrap) {
     vec2 x = p * vec2(size) - 0.5;
     vec2 cell = floor(x);
-    int cj = wrap ? int(cell.x) : clamp(int(cell.x), -1, size.x - 1);
-    int ci = wrap ? int(cell.y) : clamp(int(cell.y), -1, size.y - 1);
+    int cj = rk_clamp_cell(int(cell.x), size.x, wrap);
+    int ci = rk_clamp_cell(int(cell.y), size.y, wrap);
     vec4 hs;
     vec4 cs;
     rk_cone_quad(ci, cj, size, wrap, hs, cs);
@@ -140,7 +140,6 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     bool far = false;      // the landing is past the cell that holds t_a
     bool creeping = false; // a longer step failed its check since the cone was last wide
     bool skipped = false;  // the landing passed cells taken as empty (6.: a budget over a texel)
-    bool at_end = false;   // the ray is where it leaves the volume
     bool done = false;
     bool secant = false;   // the hit is the secant point t (else the root of the patch below)
     float t = t_max;
@@ -159,6 +158,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float h = rk_quad_bilinear(hs, px, py);
         float c = rk_quad_bilinear(cs, px, py);
         float ray_h = t_b * inv_t_max;
+        bool at_end = t_b <= t_end;  // the ray is where it leaves the volume
 #ifdef RK_SILHOUETTES
         float d = (at_end && bottom) ? h : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
 #else
@@ -178,7 +178,6 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                 t_b = t_exit;
                 far = false;
                 creeping = true;
-                at_end = false;
                 continue;
             }
         } else {
@@ -258,7 +257,6 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             t_a = max(t_a, t_end);
             t_b = t_end;
             far = false;
-            at_end = true;
             continue;
         }
         // 4. the far side of the cell that holds the cone's boundary
@@ -271,7 +269,6 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             // the cell reaches the end of the volume: its patch holds the rest of the ray
             t_b = t_end;
             far = false;
-            at_end = true;
             continue;
         }
         t_exit = cell_exit + 0.5 * nudge;
@@ -283,7 +280,6 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                          drop_c + floor_h);
         float t_long = t_p - drop * t_max;
         far = t_long < t_exit && (wide || (near && !creeping));
-        at_end = far && t_long <= t_end;
         t_b = far ? max(t_long, t_end) : t_exit;
         skipped = false;
         if (!far && budget > 1.0) {
@@ -302,8 +298,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             if (e_skip < t_exit - nudge) {
                 far = true;
                 skipped = true;
-                at_end = e_skip <= t_end;
-                t_b = at_end ? t_end : e_skip + 0.5 * nudge;
+                t_b = e_skip > t_end ? e_skip + 0.5 * nudge : t_end;
             }
         }
     }
