@@ -12,8 +12,12 @@ the method's arithmetic and control flow over its memory traffic (target ≤ 1.3
         --method iterative_robust                             # DESIGN §4's frame-time target
 
 ``--versus M`` also times method M's scene pass at its defaults on the same frame, interleaved
-with each method's own (A, B, A, B, …), and prints the ratio of the two frame times: DESIGN §4
-asks ≤ 1.2 of ``pom``'s for ``iterative_robust``.
+with each method's own in ``--rounds`` rounds (A, B, A, B, …), and prints the median over the
+rounds of the ratio of the two frame times, with its quartiles: DESIGN §4 asks ≤ 1.2 of
+``pom``'s for ``iterative_robust``. A round's two draws follow each other, so a change of the
+machine's load weighs on both; the ratio of the best draws of a few rounds moved by more than
+the differences it was meant to show. ``--control`` adds a second pass of M itself to every
+round: its ratio to M is what the machine's noise alone reads (1.0 ideally).
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from contextlib import ExitStack
 
 import numpy as np
 from rich.console import Console
@@ -28,6 +33,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from reliefkit import methods as registry
+from reliefkit._atomic import write_text
 from reliefkit.materials.builtin import builtin
 from reliefkit.render import gl_context
 from reliefkit.render.gl import shader_methods
@@ -57,9 +63,15 @@ def time_passes(passes: list[ScenePass], repeat: int, clock) -> list[float]:
     return best
 
 
+def ratio_rounds(passes: list[ScenePass], rounds: int, clock) -> np.ndarray:
+    """Frame times of each pass in ``rounds`` rounds (one draw each, the passes in turn), as
+    an array of shape (rounds, passes)."""
+    return np.array([time_passes(passes, 1, clock) for _ in range(rounds)])
+
+
 def bench(size: tuple[int, int], names: list[str], *, material: str, texture_size: int,
           view: float, repeat: int, clock=time.perf_counter,
-          versus: str | None = None) -> list[dict]:
+          versus: str | None = None, rounds: int = 15, control: bool = False) -> list[dict]:
     width, height = size
     scene = make_scene(view, 30, width=width, height=height)
     rays = generate_rays(scene)
@@ -84,22 +96,29 @@ def bench(size: tuple[int, int], names: list[str], *, material: str, texture_siz
                     seconds, base_seconds = time_passes([method_pass, baseline], repeat,
                                                                clock)
                     base_frame = baseline.read()
-                versus_seconds = None
+                versus_row = {}
                 if versus is not None:
                     other = registry.get(versus).resolve({})
-                    with ScenePass(scene, mat, versus, other, **options) as versus_pass:
-                        seconds_again, versus_seconds = time_passes([method_pass, versus_pass],
-                                                                    repeat, clock)
+                    with ExitStack() as stack:
+                        peers = [stack.enter_context(ScenePass(scene, mat, versus, other,
+                                                               **options))
+                                 for _ in range(2 if control else 1)]
+                        times = ratio_rounds([method_pass, *peers], rounds, clock)
+                    ratios = times[:, 0] / times[:, 1]
+                    versus_row = {
+                        "versus": versus, "versus_ms": 1000 * float(np.median(times[:, 1])),
+                        "ms_again": 1000 * float(np.median(times[:, 0])), "rounds": rounds,
+                        "versus_ratio": float(np.median(ratios)),
+                        "versus_quartiles": [float(q) for q in np.percentile(ratios, [25, 75])]}
+                    if control:
+                        versus_row["control_ratio"] = float(np.median(times[:, 2] / times[:, 1]))
             same = np.array_equal(base_frame.hit[..., 1][covered], fetches[covered])
             rows.append({
                 "method": name, "ms": 1000 * seconds, "fetch_only_ms": 1000 * base_seconds,
                 "ratio": seconds / base_seconds,
                 "mean_fetches": float(fetches[covered].mean()) if covered.any() else 0.0,
                 "baseline_fetches_match": bool(same),
-                **({} if versus_seconds is None else {
-                    "versus": versus, "versus_ms": 1000 * versus_seconds,
-                    "ms_again": 1000 * seconds_again,
-                    "versus_ratio": seconds_again / versus_seconds}),
+                **versus_row,
             })
             progress.advance(task)
     return rows
@@ -117,10 +136,24 @@ def main(argv=None) -> int:
                         help="wall time, or CPU time of the process (auto: cpu on a software "
                         "renderer, whose threads are this process's, wall otherwise)")
     parser.add_argument("--versus", help="also time this method's pass on the same frame, "
-                        "interleaved, and print the ratio of frame times")
+                        "interleaved, and print the median ratio of frame times")
+    parser.add_argument("--rounds", type=int, default=15,
+                        help="interleaved rounds against --versus (default 15)")
+    parser.add_argument("--control", action="store_true",
+                        help="with --versus: also time a second pass of that method, whose "
+                        "ratio to it is the machine's noise")
     parser.add_argument("--json", help="also write the rows as JSON here")
     args = parser.parse_args(argv)
-    width, height = (int(x) for x in args.size.lower().split("x"))
+    try:
+        width, height = (int(x) for x in args.size.lower().split("x"))
+    except ValueError:
+        parser.error(f"--size must be WxH, got {args.size!r}")
+    if width < 1 or height < 1:
+        parser.error(f"--size must be positive, got {args.size!r}")
+    if args.rounds < 1 or args.repeat < 1:
+        parser.error("--rounds and --repeat must be at least 1")
+    if args.control and args.versus is None:
+        parser.error("--control needs --versus")
     names = args.method or shader_methods()
     renderer = gl_context.renderer_name()
     clock_name = args.clock
@@ -130,7 +163,8 @@ def main(argv=None) -> int:
     clock = time.process_time if clock_name == "cpu" else time.perf_counter
     rows = bench((width, height), names, material=args.material,
                  texture_size=args.texture_size, view=args.view, repeat=args.repeat,
-                 clock=clock, versus=args.versus)
+                 clock=clock, versus=args.versus, rounds=args.rounds,
+                 control=args.control)
     table = Table(title=f"GL frame time ({clock_name} clock), {width}x{height}, "
                         f"{args.material} {args.texture_size}², θ = {args.view:g}°, {renderer}")
     for column in ("method", "ms/frame", "fetch-only ms", "ratio", "mean fetches",
@@ -143,13 +177,17 @@ def main(argv=None) -> int:
     Console(width=120).print(table)
     for row in rows:
         if "versus" in row:
-            print(f"{row['method']}: {row['ms_again']:.1f} ms/frame vs {row['versus']} "
-                  f"{row['versus_ms']:.1f} ms/frame in the same run: ratio "
-                  f"{row['versus_ratio']:.2f}")
+            low, high = row["versus_quartiles"]
+            line = (f"{row['method']}: {row['ms_again']:.1f} ms/frame vs {row['versus']} "
+                    f"{row['versus_ms']:.1f} ms/frame in the same run (medians of "
+                    f"{row['rounds']} rounds): ratio {row['versus_ratio']:.2f} "
+                    f"(quartiles {low:.2f}–{high:.2f})")
+            if "control_ratio" in row:
+                line += f"; {row['versus']} against itself: {row['control_ratio']:.2f}"
+            print(line)
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as handle:
-            json.dump({"renderer": renderer, "clock": clock_name, "size": [width, height],
-                       "rows": rows}, handle, indent=2)
+        write_text(args.json, json.dumps({"renderer": renderer, "clock": clock_name,
+                                          "size": [width, height], "rows": rows}, indent=2))
     return 0
 
 

@@ -185,3 +185,22 @@ def test_a_remeasured_peer_that_got_cheaper_is_compared_against():
     assert new["versus"] == "cone cone_steps=4" and new["versus_block_max"] == 4.0
     assert new["ratio"] == 6.0 / 4.0 and not new["met"]
     assert row["peers"]["cone"]["block_max"] == 20.0  # the stored row is left as it was
+
+
+def test_frame_benchmark_against_a_peer_and_itself(tmp_path):
+    out = tmp_path / "gl.json"
+    done = _run("bench_gl.py", "--size", "40x24", "--view", "70", "--method", "iterative_robust",
+                "--versus", "pom", "--rounds", "3", "--repeat", "1", "--control", "--json",
+                str(out), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "medians of 3 rounds" in done.stdout and "pom against itself" in done.stdout
+    row = json.loads(out.read_text())["rows"][0]
+    low, high = row["versus_quartiles"]
+    assert row["rounds"] == 3 and low <= row["versus_ratio"] <= high
+    assert row["control_ratio"] > 0 and row["baseline_fetches_match"]
+
+
+@pytest.mark.parametrize("args", [["--size", "40by24"], ["--rounds", "0"], ["--control"]])
+def test_frame_benchmark_refuses_bad_arguments(tmp_path, args):
+    done = _run("bench_gl.py", "--method", "pom", *args, cwd=tmp_path)
+    assert done.returncode == 2 and "Traceback" not in done.stderr

@@ -31,24 +31,26 @@ uniform highp usampler2D rk_cone_map;  // highp: ES has no default precision for
 // how far past a cell boundary (texels along the ray) a point is taken to be in the next cell
 const float RK_NUDGE_TEXELS = 1e-3;
 
-// The texel quad of cell (ci, cj) — heights in .xyzw, encoded cones in the second vec4 — in
-// textureGather's order: x = (i1, j0), y = (i1, j1), z = (i0, j1), w = (i0, j0).
-void rk_cone_quad(int ci, int cj, ivec2 size, bool wrap, out vec4 hs, out vec4 cs) {
+// The texel quad of the cell whose lower texels are (ci, cj) (float cell indices, as the loop
+// keeps them) — the raw 16-bit codes of the heights in .xyzw, of the encoded cones in the second
+// vec4 — in textureGather's order: x = (i1, j0), y = (i1, j1), z = (i0, j1), w = (i0, j0).
+void rk_cone_quad(float ci, float cj, ivec2 size, vec2 inv_size, bool wrap, out vec4 hs,
+                  out vec4 cs) {
     RK_COUNT_FETCH;  // one texel quad
 #ifdef RK_GATHER_PACKED
-    uvec4 q = textureGather(rk_cone_map, vec2(float(cj) + 1.0, float(ci) + 1.0) / vec2(size));
+    uvec4 q = textureGather(rk_cone_map, vec2(cj + 1.0, ci + 1.0) * inv_size);
 #else
-    int i0 = rk_texel_index(ci, size.y, wrap);
-    int j0 = rk_texel_index(cj, size.x, wrap);
-    int i1 = wrap ? (i0 + 1 == size.y ? 0 : i0 + 1) : clamp(ci + 1, 0, size.y - 1);
-    int j1 = wrap ? (j0 + 1 == size.x ? 0 : j0 + 1) : clamp(cj + 1, 0, size.x - 1);
+    int i0 = rk_texel_index(int(ci), size.y, wrap);
+    int j0 = rk_texel_index(int(cj), size.x, wrap);
+    int i1 = wrap ? (i0 + 1 == size.y ? 0 : i0 + 1) : clamp(int(ci) + 1, 0, size.y - 1);
+    int j1 = wrap ? (j0 + 1 == size.x ? 0 : j0 + 1) : clamp(int(cj) + 1, 0, size.x - 1);
     uvec4 q = uvec4(texelFetch(rk_cone_map, ivec2(j0, i1), 0).r,
                     texelFetch(rk_cone_map, ivec2(j1, i1), 0).r,
                     texelFetch(rk_cone_map, ivec2(j1, i0), 0).r,
                     texelFetch(rk_cone_map, ivec2(j0, i0), 0).r);
 #endif
-    hs = vec4(q & 0xFFFFu) * (1.0 / 65535.0);
-    cs = vec4(q >> 16u) * (1.0 / 65535.0);
+    hs = vec4(q & 0xFFFFu);
+    cs = vec4(q >> 16u);
 }
 
 // The bilinear value of a quad at the point (px, py) of its cell (the CPU's bilinear_rg).
@@ -57,29 +59,65 @@ float rk_quad_bilinear(vec4 v, float px, float py) {
     return top + (v.x + (v.y - v.x) * px - top) * py;
 }
 
+// One axis of the cells, in float arithmetic: x(t) = t·rate + base is the shifted texel
+// coordinate (u·n − 0.5) of the ray's point, its cell floor(x) clamped to [lo, hi] (−1 and n − 1
+// on a clamped field, where those cells reach to infinity); the ray, going down, leaves cell c
+// at t = c·k + exit_at and enters it at t = c·k + entry_at (k = 1/(n·V), rk_cell_exit's
+// boundaries), never (∓3e38) from the cell `never_exit` (`never_entry`).
+struct RkAxis {
+    float rate;
+    float base;
+    float lo;
+    float hi;
+    float k;
+    float exit_at;
+    float entry_at;
+    float never_exit;
+    float never_entry;
+};
+
+RkAxis rk_axis(float p0, float velocity, int n, bool wrap, float t_max) {
+    int step = rk_axis_step(velocity, n, t_max);
+    float fn = float(n);
+    RkAxis axis;
+    axis.rate = velocity * fn;
+    axis.base = p0 * fn - 0.5;
+    axis.lo = wrap ? -3.0e38 : -1.0;
+    axis.hi = wrap ? 3.0e38 : fn - 1.0;
+    float k = step != 0 ? 1.0 / (fn * velocity) : 0.0;
+    float o = p0 * fn * k;
+    axis.k = k;
+    axis.exit_at = step == 0 ? -3.0e38 : (step > 0 ? 1.5 : 0.5) * k - o;
+    axis.entry_at = step == 0 ? 3.0e38 : (step > 0 ? 0.5 : 1.5) * k - o;
+    // a cell no float reaches where nothing is never (a tiling field, or no motion: k = 0)
+    axis.never_exit = (wrap || step == 0) ? 0.5 : (step > 0 ? fn - 1.0 : -1.0);
+    axis.never_entry = (wrap || step == 0) ? 0.5 : (step > 0 ? -1.0 : fn - 1.0);
+    return axis;
+}
+
+float rk_axis_cell(RkAxis axis, float t) {
+    return clamp(floor(t * axis.rate + axis.base), axis.lo, axis.hi);
+}
+
+float rk_axis_exit(RkAxis axis, float c) {
+    return c == axis.never_exit ? -3.0e38 : c * axis.k + axis.exit_at;
+}
+
+float rk_axis_entry(RkAxis axis, float c) {
+    return c == axis.never_entry ? 3.0e38 : c * axis.k + axis.entry_at;
+}
+
 // The bilinear height at uv p (one quad read): rule 1's single fetch.
 float rk_cone_map_height(vec2 p, ivec2 size, bool wrap) {
     vec2 x = p * vec2(size) - 0.5;
     vec2 cell = floor(x);
-    int cj = rk_clamp_cell(int(cell.x), size.x, wrap);
-    int ci = rk_clamp_cell(int(cell.y), size.y, wrap);
+    if (!wrap) {
+        cell = clamp(cell, vec2(-1.0), vec2(size) - 1.0);
+    }
     vec4 hs;
     vec4 cs;
-    rk_cone_quad(ci, cj, size, wrap, hs, cs);
-    return rk_quad_bilinear(hs, x.x - float(cj), x.y - float(ci));
-}
-
-// Where the ray, going down, leaves (enters) cell c along one axis, -3e38 (3e38) for never: the
-// boundary between cells b − 1 and b is crossed at t = (b + 0.5)·k − o (k = 1/(n·V), o = p0/V),
-// and on a clamped field the cells −1 and n − 1 reach to infinity (as rk_exit_t has them).
-float rk_cell_exit(int c, int step, int n, bool wrap, float k, float o) {
-    bool never = step == 0 || (!wrap && (step > 0 ? c >= n - 1 : c <= -1));
-    return never ? -3.0e38 : (float(c) + (step > 0 ? 1.5 : 0.5)) * k - o;
-}
-
-float rk_cell_entry(int c, int step, int n, bool wrap, float k, float o) {
-    bool never = step == 0 || (!wrap && (step > 0 ? c <= -1 : c >= n - 1));
-    return never ? 3.0e38 : (float(c) + (step > 0 ? 0.5 : 1.5)) * k - o;
+    rk_cone_quad(cell.y, cell.x, size, 1.0 / vec2(size), wrap, hs, cs);
+    return rk_quad_bilinear(hs, x.x - cell.x, x.y - cell.y) * (1.0 / 65535.0);
 }
 
 RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_steps,
@@ -100,6 +138,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float inv_t_max = 1.0 / t_max;
     ivec2 size = textureSize(rk_cone_map, 0);
     vec2 fsize = vec2(size);
+    vec2 inv_size = 1.0 / fsize;
     bool wrap = u_wrap != 0;
     float per_t = length(ray.V.xy * fsize);  // texels per unit t
     float per_h = per_t * t_max;
@@ -123,15 +162,17 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         return rk_hit(s * h / a, rk_fetches - before, true);
     }
 #endif
-    // the cells' boundaries along each axis (rk_cell_exit)
-    int sx = rk_axis_step(ray.V.x, size.x, t_max);
-    int sy = rk_axis_step(ray.V.y, size.y, t_max);
-    vec2 kv = vec2(sx != 0 ? 1.0 / (fsize.x * ray.V.x) : 0.0,
-                   sy != 0 ? 1.0 / (fsize.y * ray.V.y) : 0.0);
-    vec2 ov = vec2(sx != 0 ? ray.p0.x / ray.V.x : 0.0, sy != 0 ? ray.p0.y / ray.V.y : 0.0);
-    float nudge = RK_NUDGE_TEXELS / per_t;
-    float reach_h = 2.0 * budget / per_h;  // the most a step goes past its cone: 2·budget texels
-    float floor_h = budget / per_h;  // the shortest longer step: budget texels along the ray
+    // the cells along each axis (rk_axis)
+    RkAxis ax = rk_axis(ray.p0.x, ray.V.x, size.x, wrap, t_max);
+    RkAxis ay = rk_axis(ray.p0.y, ray.V.y, size.y, wrap, t_max);
+    float s16 = s * (1.0 / 65535.0);  // s per 16-bit height code
+    float c2_rate = s16 * ax.rate * ay.rate;
+    float t_texel = 1.0 / per_t;  // t per texel along the ray
+    float h_texel = t_texel * inv_t_max;  // H per texel
+    float nudge = RK_NUDGE_TEXELS * t_texel;
+    float reach_h = 2.0 * budget * h_texel;  // the most a step goes past its cone: 2·budget
+    float floor_h = budget * h_texel;  // the shortest longer step: budget texels along the ray
+    float skip_t = (budget - 1.0) * t_texel;  // 6.: the cells passed after a cone step
     float t_b = t_max;     // the point fetched next
     float t_a = t_max;     // the ray is free of crossings on [t_a, t_max]
     float t_exit = t_max;  // where the ray leaves the cell that holds t_a (the way back)
@@ -141,28 +182,33 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     bool creeping = false; // a longer step failed its check since the cone was last wide
     bool skipped = false;  // the landing passed cells taken as empty (6.: a budget over a texel)
     bool done = false;
-    bool secant = false;   // the hit is the secant point t (else the root of the patch below)
+    bool secant = false;   // the hit is the secant point of the step (else a root of the patch)
+    bool from_star = false;  // the root's piece starts at the patch's extremum (else at lo)
+    bool to_star = false;    // ... and ends there (else at the point t_hi)
     float t = t_max;
+    float d = 0.0;
+    float lo = 0.0;
     vec3 poly = vec3(0.0);
-    vec2 piece = vec2(0.0);
     float t_hi = t_max;
     for (int n = 0; n < max_steps; ++n) {
-        int cj = rk_cell_at(t_b, size.x, wrap, ray.p0.x, ray.V.x);
-        int ci = rk_cell_at(t_b, size.y, wrap, ray.p0.y, ray.V.y);
+        float x = t_b * ax.rate + ax.base;
+        float y = t_b * ay.rate + ay.base;
+        float cj = clamp(floor(x), ax.lo, ax.hi);
+        float ci = clamp(floor(y), ay.lo, ay.hi);
         vec4 hs;
         vec4 cs;
-        rk_cone_quad(ci, cj, size, wrap, hs, cs);
+        rk_cone_quad(ci, cj, size, inv_size, wrap, hs, cs);
         // the point's place in its cell, and the bilinear height and cone there
-        float px = (ray.p0.x + t_b * ray.V.x) * fsize.x - 0.5 - float(cj);
-        float py = (ray.p0.y + t_b * ray.V.y) * fsize.y - 0.5 - float(ci);
-        float h = rk_quad_bilinear(hs, px, py);
-        float c = rk_quad_bilinear(cs, px, py);
+        float px = x - cj;
+        float py = y - ci;
+        float h = rk_quad_bilinear(hs, px, py) * (1.0 / 65535.0);
+        float c = rk_quad_bilinear(cs, px, py) * (1.0 / 65535.0);
         float ray_h = t_b * inv_t_max;
         bool at_end = t_b <= t_end;  // the ray is where it leaves the volume
 #ifdef RK_SILHOUETTES
-        float d = (at_end && bottom) ? h : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
+        d = (at_end && bottom) ? h : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
 #else
-        float d = h - ray_h;
+        d = h - ray_h;
 #endif
         t = t_b;
         if (far && d < 0.0 && !skipped) {
@@ -183,19 +229,17 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         } else {
             // 4. the part of [t_b, t_a] in the landing's cell, exactly (after a longer step
             // that landed under the surface, or a step that passed cells (6.): from where the
-            // ray enters the cell)
-            t_hi = far ? min(rk_cell_entry(cj, sx, size.x, wrap, kv.x, ov.x),
-                             rk_cell_entry(ci, sy, size.y, wrap, kv.y, ov.y)) : t_a;
-            float bx = ray.V.x * fsize.x;
-            float by = ray.V.y * fsize.y;
-            float qx = px + (t_hi - t_b) * bx;
-            float qy = py + (t_hi - t_b) * by;
+            // ray enters the cell): s·h − H on the patch is c0 + c1·τ + c2·τ², τ = t − t_hi
+            t_hi = far ? min(rk_axis_entry(ax, cj), rk_axis_entry(ay, ci)) : t_a;
+            float qx = px + (t_hi - t_b) * ax.rate;
+            float qy = py + (t_hi - t_b) * ay.rate;
             float ka = hs.z - hs.w;
             float kb = hs.x - hs.w;
             float kc = hs.w - hs.z - hs.x + hs.y;
-            float c0 = s * (hs.w + ka * qx + kb * qy + kc * qx * qy) - t_hi * a;
-            float c1 = s * (ka * bx + kb * by + kc * (qx * by + qy * bx)) - a;
-            float c2 = s * kc * bx * by;
+            float c0 = s16 * (hs.w + ka * qx + kb * qy + kc * qx * qy) - t_hi * a;
+            float c1 = s16 * (ka * ax.rate + kb * ay.rate + kc * (qx * ay.rate + qy * ax.rate))
+                       - a;
+            float c2 = c2_rate * kc;
 #ifdef RK_SILHOUETTES
             float big_t = t_max - t_hi;
             c0 -= ray.bend * big_t * big_t;
@@ -203,30 +247,22 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             c2 -= ray.bend;
 #endif
             poly = vec3(c0, c1, c2);
-            piece = vec2(0.0);
-            float lo = t_b - t_hi;
-            float hi = 0.0;
-            bool found = c0 >= 0.0;
-            if (!found && c2 != 0.0) {
-                float star = -c1 / (2.0 * c2);
-                if (lo < star && star < hi) {
-                    if (rk_poly(c0, c1, c2, star) >= 0.0) {
-                        piece = vec2(star, hi);
-                        found = true;
-                    } else {
-                        hi = star;
-                    }
-                }
-            }
-            if (!found && rk_poly(c0, c1, c2, lo) >= 0.0) {
-                piece = vec2(lo, hi);
-                found = true;
-            }
-            if (found) {
+            lo = t_b - t_hi;
+            // the largest root on [lo, 0], split at the extremum τ* = −c1/(2·c2) where it
+            // lies inside (the upper piece first), without dividing: τ* is in (lo, 0) where
+            // c1·w > 0 and (−c1 − w·lo)·w > 0 (w = 2·c2), and f(τ*) = c0 − c1²/(2w) ≥ 0 where
+            // (c0·w·2 − c1²)·w ≥ 0
+            float w = 2.0 * c2;
+            bool inside = c1 * w > 0.0 && (-c1 - w * lo) * w > 0.0;
+            bool top = (2.0 * c0 * w - c1 * c1) * w >= 0.0;
+            bool upper = c0 < 0.0 && inside && top;
+            bool lower = c0 < 0.0 && !upper && rk_poly(c0, c1, c2, lo) >= 0.0;
+            if (c0 >= 0.0 || upper || lower) {
                 // under already where the ray enters the cell: the crossing lies in the step's
-                // uncovered part, at most 2·budget texels; its secant point
+                // uncovered part, at most 2·budget texels; its secant point (after the loop)
                 secant = far && c0 >= 0.0;
-                t = clamp(t_b + (t_p - t_b) * d / (d + g_p), t_hi, t_a);
+                from_star = upper;
+                to_star = lower && inside;
                 done = true;
                 break;
             }
@@ -260,11 +296,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             continue;
         }
         // 4. the far side of the cell that holds the cone's boundary
-        float cell_exit = max(
-            rk_cell_exit(rk_cell_at(t_a - nudge, size.x, wrap, ray.p0.x, ray.V.x), sx, size.x,
-                         wrap, kv.x, ov.x),
-            rk_cell_exit(rk_cell_at(t_a - nudge, size.y, wrap, ray.p0.y, ray.V.y), sy, size.y,
-                         wrap, kv.y, ov.y));
+        float cell_exit = max(rk_axis_exit(ax, rk_axis_cell(ax, t_a - nudge)),
+                              rk_axis_exit(ay, rk_axis_cell(ay, t_a - nudge)));
         if (cell_exit <= t_end) {
             // the cell reaches the end of the volume: its patch holds the rest of the ray
             t_b = t_end;
@@ -273,9 +306,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         }
         t_exit = cell_exit + 0.5 * nudge;
         // 5. a longer step where the cone is wide or the surface near
-        bool wide = drop_c * per_h >= 2.0 * budget;
+        bool wide = drop_c >= reach_h;
         creeping = creeping && !wide;
-        bool near = gap * per_h <= 2.0 * budget;
+        bool near = gap <= reach_h;
         float drop = max(min((c >= 1.0 ? 1.0 : overrelax) * drop_c, drop_c + reach_h),
                          drop_c + floor_h);
         float t_long = t_p - drop * t_max;
@@ -286,15 +319,11 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             // 6. a budget over a texel: the landing moves on to the far side of the cell that
             // holds the point budget − 1 texels past the cone's boundary; the cells between are
             // taken as empty (the error accepted), the landing's is solved
-            float t_skip = t_a - (budget - 1.0) / per_t;
-            float e_skip = t_end;
-            if (t_skip - nudge > t_end) {
-                e_skip = max(
-                    rk_cell_exit(rk_cell_at(t_skip - nudge, size.x, wrap, ray.p0.x, ray.V.x), sx,
-                                 size.x, wrap, kv.x, ov.x),
-                    rk_cell_exit(rk_cell_at(t_skip - nudge, size.y, wrap, ray.p0.y, ray.V.y), sy,
-                                 size.y, wrap, kv.y, ov.y));
-            }
+            float t_skip = t_a - skip_t - nudge;
+            float e_skip = t_skip > t_end
+                ? max(rk_axis_exit(ax, rk_axis_cell(ax, t_skip)),
+                      rk_axis_exit(ay, rk_axis_cell(ay, t_skip)))
+                : t_end;
             if (e_skip < t_exit - nudge) {
                 far = true;
                 skipped = true;
@@ -302,8 +331,16 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             }
         }
     }
-    if (done && !secant) {
-        t = rk_piece_root(poly, piece, t_hi);
+    if (done) {
+        if (secant) {
+            t = clamp(t_b + (t_p - t_b) * d / (d + g_p), t_hi, t_a);
+        } else if (poly.x >= 0.0) {
+            t = t_hi;
+        } else {
+            float star = -poly.y / (2.0 * poly.z);
+            t = t_hi + rk_root_in(from_star ? star : lo, to_star ? star : 0.0, poly.x, poly.y,
+                                  poly.z);
+        }
     }
 #ifdef RK_SILHOUETTES
     if (missed) {
