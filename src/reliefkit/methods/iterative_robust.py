@@ -39,11 +39,13 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    there. A landing under the surface brackets the visible crossing within the step's
    uncovered part (at most ``2·budget`` texels): the root of the landing's cell where the ray
    enters that cell above the surface, else the secant point of the step.
-6. **A budget over a texel** moves each other landing on by ``budget − 1`` texels, to the far
-   side of the cell that holds that point: the cells it passes are taken as empty (a bump
-   thinner than that may be missed, the error accepted), the landing's cell is solved as in 4.
-   At the default (one texel) nothing is skipped; this is what the error budget trades
-   (``reliefkit tune`` picks it per texture).
+6. **A budget over a texel** moves the landing of 4 on by ``budget − 1`` texels, to the far
+   side of the cell that holds the point that far past the cone's boundary: the cells it passes
+   are taken as empty (a bump thinner than that may be missed, the error accepted), the
+   landing's cell is solved from where the ray enters it. A longer step is taken only where it
+   goes past that landing, and one that fails its check goes back to it. At the default (one
+   texel) nothing is skipped; this is what the error budget trades (``reliefkit tune`` picks it
+   per texture).
 
 There is no threshold on ``|d|`` (the paper's method stops below one): a ray that passes a hair
 above the surface has not met it, and the cell's quadratic tells the two apart. ``converged`` is
@@ -212,15 +214,15 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         nudge = NUDGE_TEXELS / per_t
         reach_h = 2.0 * budget / per_h  # the most a step goes past its cone: 2·budget texels
         floor_h = budget / per_h  # the shortest longer step, budget texels along the ray
+        skip_t = max(budget - 1.0, 0.0) / per_t  # 6.: the cells a landing passes
         # 2. the top of the relief volume
         t_b = t_max  # the point fetched next
         t_a = t_max  # the ray is free of crossings on [t_a, t_max] (the last cone's boundary)
-        t_exit = t_max  # where the ray leaves the cell holding t_a: the point to go back to
+        t_exit = t_max  # the landing after a cone step (4., 6.), and the way back (5.)
         t_p = t_max  # the last point fetched above the surface, and its gap
         g_p = 0.0
-        far = False  # the landing is past the cell holding t_a: [its cell's entry, t_a] open
+        longer = False  # the landing is a longer step's (5.)
         creeping = False  # a longer step failed its check since the cone was last wide
-        skipped = False  # the landing passed cells taken as empty (6.: a budget over a texel)
         n_fetch = 0
         t = t_max
         done = False
@@ -239,9 +241,10 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             else:
                 d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
             t = t_b
-            if far and d < 0.0 and not skipped:
+            if longer and d < 0.0:
                 # 5. above the surface after a longer step: covered back to t_a by the landing
-                # point's cone, c·(g_n + u·rise) > u·r (× (1 − g)), or back to the cell's far side
+                # point's cone, c·(g_n + u·rise) > u·r (× (1 − g)), or back to the cone step's
+                # landing
                 u = (t_a - t_b) / t_max
                 rise = 1.0
                 if silhouettes:
@@ -250,21 +253,20 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                     rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u
                 if not c * (u * rise - d) > u * r * (1.0 - c):
                     t_b = t_exit
-                    far = False
+                    longer = False
                     creeping = True
                     continue
             else:
-                # 4. the part of [t_b, t_a] in the landing's cell, exactly (after a longer step
-                # that landed under the surface, or a step that passed cells (6.): from the
-                # cell's entry)
-                t_hi = t_a
-                if far:
-                    t_hi = min(_cell_entry(cj, sx, cols, wrap, kx, ox),
-                               _cell_entry(ci, sy, rows, wrap, ky, oy))
+                # 4. the part of [t_b, t_a] in the landing's cell, exactly: from t_a where the
+                # cell holds it, else (after a longer step that landed under the surface, or a
+                # landing that passed cells, 6.) from where the ray enters the cell
+                entry = min(_cell_entry(cj, sx, cols, wrap, kx, ox),
+                            _cell_entry(ci, sy, rows, wrap, ky, oy))
+                t_hi = entry if entry < t_a - nudge else t_a
                 found, t_root = _solve_cell(heights, wrap, ci, cj, t_b, t_hi, pu, pv, du, dv, a,
                                             s, q, t_max)
                 if found:
-                    if far and t_root >= t_hi:
+                    if t_hi < t_a and t_root >= t_hi:
                         # under already where the ray enters the cell: the crossing lies in the
                         # step's uncovered part, at most 2·budget texels; its secant point
                         t_root = min(max(t_b + (t_p - t_b) * d / (d + g_p), t_hi), t_a)
@@ -288,18 +290,21 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             t_p = t_b
             g_p = gap
             t_a = t_b - drop_c * t_max  # the paper's update with the cone's gain, formula (5)
-            if t_a - nudge <= t_end:
+            # 4. the landing: the far side of the cell that holds the cone's boundary (6.: with
+            # a budget over a texel, the point budget − 1 texels past it, the cells between
+            # taken as empty); where that is the end of the volume, the patch there holds the
+            # rest of the ray
+            t_land = t_a - skip_t - nudge
+            if t_land <= t_end:
                 t_a = max(t_a, t_end)
                 t_b = t_end
-                far = False
+                longer = False
                 continue
-            # 4. the far side of the cell that holds the cone's boundary
-            ex = _cell_exit(_cell_at(t_a - nudge, cols, wrap, pu, du), sx, cols, wrap, kx, ox)
-            ey = _cell_exit(_cell_at(t_a - nudge, rows, wrap, pv, dv), sy, rows, wrap, ky, oy)
+            ex = _cell_exit(_cell_at(t_land, cols, wrap, pu, du), sx, cols, wrap, kx, ox)
+            ey = _cell_exit(_cell_at(t_land, rows, wrap, pv, dv), sy, rows, wrap, ky, oy)
             if max(ex, ey) <= t_end:
-                # the cell reaches the end of the volume: its patch holds the rest of the ray
                 t_b = t_end
-                far = False
+                longer = False
                 continue
             t_exit = max(ex, ey) + 0.5 * nudge
             # 5. a longer step where the cone is wide or the surface near (none where nothing
@@ -312,28 +317,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             drop = max(min((1.0 if c >= 1.0 else overrelax) * drop_c, drop_c + reach_h),
                        drop_c + floor_h)
             t_long = t_p - drop * t_max
-            far = t_long < t_exit and (wide or (near and not creeping))
-            skipped = False
-            if far:
-                t_b = max(t_long, t_end)
-            else:
-                t_b = t_exit
-                if budget > 1.0:
-                    # 6. a budget over a texel: the landing moves on to the far side of the cell
-                    # that holds the point budget − 1 texels past the cone's boundary; the cells
-                    # between are taken as empty (the error accepted), the landing's is solved
-                    t_skip = t_a - (budget - 1.0) / per_t
-                    e_skip = t_end
-                    if t_skip - nudge > t_end:
-                        e_skip = max(
-                            _cell_exit(_cell_at(t_skip - nudge, cols, wrap, pu, du), sx, cols,
-                                       wrap, kx, ox),
-                            _cell_exit(_cell_at(t_skip - nudge, rows, wrap, pv, dv), sy, rows,
-                                       wrap, ky, oy))
-                    if e_skip < t_exit - nudge:
-                        far = True
-                        skipped = True
-                        t_b = e_skip + 0.5 * nudge if e_skip > t_end else t_end
+            longer = t_long < t_exit and (wide or (near and not creeping))
+            t_b = max(t_long, t_end) if longer else t_exit
         if missed:
             t = t_end
         t_out[k] = min(max(t, t_end), t_max)

@@ -16,8 +16,9 @@
 //     verified by the landing's cone (c_n·(g_n + u) > u·r) or taken back to the cell's far
 //     side; landing under the surface, the crossing is the root of the landing's cell where the
 //     ray enters it above the surface, else the secant point of the step;
-//  6. with a budget over a texel, a step's landing moves on by budget − 1 texels (to the far side
-//     of the cell that holds that point), the cells it passes taken as empty.
+//  6. with a budget over a texel, the landing of 4 moves on by budget − 1 texels (to the far side
+//     of the cell that holds that point), the cells it passes taken as empty; a longer step is
+//     taken only past it, and a failed one goes back to it.
 // One loop pass per fetch, as the CPU kernel counts them. A fetch is one texel quad of the map,
 // uploaded packed (R32UI: the 16-bit height in the low half of each texel, the 16-bit encoded
 // cone in the high half): one textureGather where reliefkit's runtime has GL_ARB_texture_gather
@@ -172,15 +173,14 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float nudge = RK_NUDGE_TEXELS * t_texel;
     float reach_h = 2.0 * budget * h_texel;  // the most a step goes past its cone: 2·budget
     float floor_h = budget * h_texel;  // the shortest longer step: budget texels along the ray
-    float skip_t = (budget - 1.0) * t_texel;  // 6.: the cells passed after a cone step
+    float skip_t = max(budget - 1.0, 0.0) * t_texel;  // 6.: the cells a landing passes
     float t_b = t_max;     // the point fetched next
     float t_a = t_max;     // the ray is free of crossings on [t_a, t_max]
-    float t_exit = t_max;  // where the ray leaves the cell that holds t_a (the way back)
+    float t_exit = t_max;  // the landing after a cone step (4., 6.), and the way back (5.)
     float t_p = t_max;     // the last point fetched above the surface, and its gap
     float g_p = 0.0;
-    bool far = false;      // the landing is past the cell that holds t_a
+    bool longer = false;   // the landing is a longer step's (5.)
     bool creeping = false; // a longer step failed its check since the cone was last wide
-    bool skipped = false;  // the landing passed cells taken as empty (6.: a budget over a texel)
     bool done = false;
     bool secant = false;   // the hit is the secant point of the step (else a root of the patch)
     bool from_star = false;  // the root's piece starts at the patch's extremum (else at lo)
@@ -211,9 +211,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         d = h - ray_h;
 #endif
         t = t_b;
-        if (far && d < 0.0 && !skipped) {
+        if (longer && d < 0.0) {
             // 5. above the surface after a longer step: covered back to t_a by the landing's
-            // cone, or back to the far side of the cell that holds t_a
+            // cone, or back to the cone step's landing
             float u = (t_a - t_b) * inv_t_max;
 #ifdef RK_SILHOUETTES
             float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u;
@@ -222,15 +222,17 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #endif
             if (!(c * (u * rise - d) > u * r * (1.0 - c))) {
                 t_b = t_exit;
-                far = false;
+                longer = false;
                 creeping = true;
                 continue;
             }
         } else {
-            // 4. the part of [t_b, t_a] in the landing's cell, exactly (after a longer step
-            // that landed under the surface, or a step that passed cells (6.): from where the
-            // ray enters the cell): s·h − H on the patch is c0 + c1·τ + c2·τ², τ = t − t_hi
-            t_hi = far ? min(rk_axis_entry(ax, cj), rk_axis_entry(ay, ci)) : t_a;
+            // 4. the part of [t_b, t_a] in the landing's cell, exactly: from t_a where the cell
+            // holds it, else (after a longer step that landed under the surface, or a landing
+            // that passed cells, 6.) from where the ray enters the cell; s·h − H on the patch
+            // is c0 + c1·τ + c2·τ², τ = t − t_hi
+            float entry = min(rk_axis_entry(ax, cj), rk_axis_entry(ay, ci));
+            t_hi = entry < t_a - nudge ? entry : t_a;
             float qx = px + (t_hi - t_b) * ax.rate;
             float qy = py + (t_hi - t_b) * ay.rate;
             float ka = hs.z - hs.w;
@@ -260,7 +262,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             if (c0 >= 0.0 || upper || lower) {
                 // under already where the ray enters the cell: the crossing lies in the step's
                 // uncovered part, at most 2·budget texels; its secant point (after the loop)
-                secant = far && c0 >= 0.0;
+                secant = t_hi < t_a && c0 >= 0.0;
                 from_star = upper;
                 to_star = lower && inside;
                 done = true;
@@ -289,19 +291,21 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         t_p = t_b;
         g_p = gap;
         t_a = t_b - drop_c * t_max;  // the paper's update with the cone's gain, formula (5)
-        if (t_a - nudge <= t_end) {
+        // 4. the landing: the far side of the cell that holds the cone's boundary (6.: with a
+        // budget over a texel, the point budget − 1 texels past it, the cells between taken as
+        // empty); where that is the end of the volume, the patch there holds the rest
+        float t_land = t_a - skip_t - nudge;
+        if (t_land <= t_end) {
             t_a = max(t_a, t_end);
             t_b = t_end;
-            far = false;
+            longer = false;
             continue;
         }
-        // 4. the far side of the cell that holds the cone's boundary
-        float cell_exit = max(rk_axis_exit(ax, rk_axis_cell(ax, t_a - nudge)),
-                              rk_axis_exit(ay, rk_axis_cell(ay, t_a - nudge)));
+        float cell_exit = max(rk_axis_exit(ax, rk_axis_cell(ax, t_land)),
+                              rk_axis_exit(ay, rk_axis_cell(ay, t_land)));
         if (cell_exit <= t_end) {
-            // the cell reaches the end of the volume: its patch holds the rest of the ray
             t_b = t_end;
-            far = false;
+            longer = false;
             continue;
         }
         t_exit = cell_exit + 0.5 * nudge;
@@ -312,24 +316,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float drop = max(min((c >= 1.0 ? 1.0 : overrelax) * drop_c, drop_c + reach_h),
                          drop_c + floor_h);
         float t_long = t_p - drop * t_max;
-        far = t_long < t_exit && (wide || (near && !creeping));
-        t_b = far ? max(t_long, t_end) : t_exit;
-        skipped = false;
-        if (!far && budget > 1.0) {
-            // 6. a budget over a texel: the landing moves on to the far side of the cell that
-            // holds the point budget − 1 texels past the cone's boundary; the cells between are
-            // taken as empty (the error accepted), the landing's is solved
-            float t_skip = t_a - skip_t - nudge;
-            float e_skip = t_skip > t_end
-                ? max(rk_axis_exit(ax, rk_axis_cell(ax, t_skip)),
-                      rk_axis_exit(ay, rk_axis_cell(ay, t_skip)))
-                : t_end;
-            if (e_skip < t_exit - nudge) {
-                far = true;
-                skipped = true;
-                t_b = e_skip > t_end ? e_skip + 0.5 * nudge : t_end;
-            }
-        }
+        longer = t_long < t_exit && (wide || (near && !creeping));
+        t_b = longer ? max(t_long, t_end) : t_exit;
     }
     if (done) {
         if (secant) {
