@@ -39,8 +39,10 @@ setup: .setup-done $(NODE_DONE)
 demo: .setup-done
 	$(BIN)/reliefkit demo
 
+# the kernels are compiled once, spread over the cores, before the tests' processes need them
 test: .setup-done $(NODE_DONE)
 	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/python -m reliefkit._precompile
 	$(BIN)/python -m pytest -n 2 --dist loadgroup
 
 lint: .setup-done
