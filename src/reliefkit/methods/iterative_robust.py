@@ -35,7 +35,7 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    nothing rises anywhere) when that goes past the cell. Its landing's cone covers it backwards
    when ``c_n·(g_n + u) > u·r`` (``g_n`` the landing's gap, ``u`` the part not covered,
    ``r = s·tan θ``), as over-relaxed sphere tracing verifies its steps (Keinert et al. 2014);
-   where that fails, the ray goes back to the cell's far side (one fetch) and walks on from
+   where that fails, the ray goes back to the cone step's landing (one fetch) and walks on from
    there. A landing under the surface brackets the visible crossing within the step's
    uncovered part (at most ``2·budget`` texels): the root of the landing's cell where the ray
    enters that cell above the surface, else the secant point of the step.
