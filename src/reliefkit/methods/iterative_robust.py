@@ -380,7 +380,7 @@ register(Method(
         Param("budget", 1.0, "the accepted error in texels: a longer step goes at most "
               "2·budget texels past its cone and is taken where the cone step or the gap spans "
               "2·budget texels, a crossing it brackets is returned to within that; over a "
-              "texel, the other steps pass budget − 1 texels of cells taken as empty",
+              "texel, each cone step's landing passes budget − 1 texels of cells taken as empty",
               minimum=0.0),
         Param("overrelax", 1.3, "a longer step is this many cone steps, verified by the cone at "
               "the landing point", minimum=1.0, maximum=4.0),
