@@ -260,8 +260,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             bool upper = c0 < 0.0 && inside && top;
             bool lower = c0 < 0.0 && !upper && rk_poly(c0, c1, c2, lo) >= 0.0;
             if (c0 >= 0.0 || upper || lower) {
-                // under already where the ray enters the cell: the crossing lies in the step's
-                // uncovered part, at most 2·budget texels; its secant point (after the loop)
+                // the hit, solved after the loop: the piece's root, or where the ray is under
+                // already at a cell entry below t_a (the crossing then lies in the step's
+                // uncovered part, at most 2·budget texels) the secant point of the step
                 secant = t_hi < t_a && c0 >= 0.0;
                 from_star = upper;
                 to_star = lower && inside;
