@@ -8,6 +8,8 @@ import shutil
 import time
 from pathlib import Path
 
+import numpy as np
+
 
 def _source_key() -> str:
     """A key of every source file of the package (name, size, modification time).
@@ -60,11 +62,30 @@ njit = numba.njit
 prange = numba.prange
 
 
+#: every per-pixel kernel, as compiled by :func:`kernel` (the precompilation's test reads it)
+KERNELS: list = []
+
+
 def kernel(fn):
     """Compile a per-pixel kernel: parallel over pixels, cached on disk."""
-    return numba.njit(parallel=True, cache=True, fastmath=False, nogil=True)(fn)
+    dispatcher = numba.njit(parallel=True, cache=True, fastmath=False, nogil=True)(fn)
+    KERNELS.append(dispatcher)
+    return dispatcher
 
 
 def device(fn):
     """Compile a function called from kernels (inlined by LLVM), cached on disk."""
     return numba.njit(cache=True, fastmath=False, nogil=True, inline="always")(fn)
+
+
+def frozen(array: np.ndarray) -> np.ndarray:
+    """A read-only, C-contiguous view of ``array`` (a copy only where it is not contiguous).
+
+    numba compiles a kernel once per argument type, and whether an array is writable is part
+    of its type: an input passed writable by one caller and read-only by another (a cached map,
+    a broadcast) costs a second compilation of the whole kernel. Inputs pass through this, so
+    each kernel has one type per input.
+    """
+    view = np.ascontiguousarray(array).view()
+    view.setflags(write=False)
+    return view

@@ -1,14 +1,15 @@
-"""Compile reliefkit's kernels into numba's disk cache, once per machine (``make setup`` runs it).
+"""Compile reliefkit's kernels into numba's disk cache, once per machine (``make test`` first).
 
-A numba kernel is compiled the first time a process calls it and loaded from the cache
-(:mod:`reliefkit._numba`) after that. On a fresh install each command's first run would compile
-what it uses — about a minute for ``reliefkit compare`` — and processes started together (a
-sweep's workers, a test run's) would compile the same kernels side by side. This renders a
-small frame with every registered method on the CPU, on a plane and on a sphere (where a method
-with silhouettes bends its rays), with shadows, and the curved ground truth, spread over a pool
-of processes, so that later runs find every kernel compiled.
+A numba kernel is compiled the first time a process calls it with a given set of argument types
+and loaded from the cache (:mod:`reliefkit._numba`) after that. On a fresh install each command's
+first run would compile what it uses — about a minute for ``reliefkit compare`` — and processes
+started together (a sweep's workers, a test run's) would compile the same kernels side by side.
+This renders a small frame with every registered method on the CPU, on a plane and on a sphere
+(with and without silhouettes, where a method has them), with shadows, and the curved ground
+truth, and builds a new map's cone maps, spread over a pool of processes, so that later runs find
+every kernel compiled.
 
-    python -m reliefkit._precompile        # what ``make setup`` runs
+    python -m reliefkit._precompile
 """
 
 from __future__ import annotations
@@ -28,7 +29,30 @@ def _jobs() -> list[tuple[str, str]]:
     from . import methods
 
     jobs = [(name, surface) for name in methods.names() for surface in ("plane", "sphere")]
-    return [("curved_truth", "sphere"), *jobs]
+    # a method's silhouettes may be a kernel of its own (the local methods' bent step)
+    jobs += [(name, "silhouettes") for name in methods.names()
+             if any(param.name == "silhouettes" for param in methods.get(name).params)]
+    return [("curved_truth", "sphere"), ("maps", "plane"), *jobs]
+
+
+def _build_maps() -> None:
+    """What a first use of a new height map compiles: its cone maps (built, not read from the
+    disk cache), the brute-force check of them, and point reads of heights and colours."""
+    import numpy as np
+
+    from .materials.conemap import build_cone_map, cone_map_brute
+    from .materials.field import HeightField
+    from .materials.generators import fbm
+    from .shading.texture import sample_rgb
+
+    field = HeightField(fbm((16, 16)), name="precompile")
+    for kind in ("conservative", "relaxed"):
+        build_cone_map(field, kind)
+        cone_map_brute(field, kind)
+    points = np.array([[0.25, 0.5], [0.75, 0.125]])
+    field.sample(points)
+    field.gradient(points)
+    sample_rgb(np.zeros((2, 2, 3), np.float32), points)
 
 
 def _render(job: tuple[str, str]) -> tuple[str, str, float]:
@@ -40,14 +64,18 @@ def _render(job: tuple[str, str]) -> tuple[str, str, float]:
 
     method, surface = job
     start = time.perf_counter()
+    if method == "maps":
+        _build_maps()
+        return method, surface, time.perf_counter() - start
     material = builtin("bricks", size=32)
     width, height = _SIZE
-    scene = make_scene(60, 30, width=width, height=height, surface=surface)
+    bent = surface == "silhouettes"
+    scene = make_scene(60, 30, width=width, height=height, surface="sphere" if bent else surface)
     if method == "curved_truth":
         render_curved_truth(scene, material)
     else:
         render_cpu(scene, material, method, shadows="soft" if surface == "plane" else "hard",
-                   with_error=True)
+                   with_error=True, **({"silhouettes": True} if bent else {}))
     return method, surface, time.perf_counter() - start
 
 

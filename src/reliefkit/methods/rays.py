@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from .._numba import frozen
 from ..materials.field import as_points
 
 REFERENCE_PLANES: dict[str, float] = {"bottom": 0.0, "top": 1.0, "middle": 0.5}
@@ -97,10 +98,10 @@ class Rays:
         )
 
     def bend_column(self) -> np.ndarray:
-        """The per-ray bend as a contiguous float64 column (zeros on a flat surface)."""
+        """The per-ray bend as a read-only contiguous float64 column (zeros on a flat surface)."""
         if self.bend is None:
-            return np.zeros(self.view.shape[0])
-        return np.ascontiguousarray(self.bend)
+            return frozen(np.zeros(self.view.shape[0]))
+        return frozen(self.bend)
 
 
 def make_rays(uv: npt.ArrayLike, view: npt.ArrayLike, scale: float, reference: str,

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._numba import kernel, prange
+from .._numba import frozen, kernel, prange
 from .texture import bilinear_rgb
 
 
@@ -166,8 +166,8 @@ def shade(
     if normal_texture.ndim != 3 or normal_texture.shape[2] != 3:
         raise ValueError(f"a normal map must have shape (H, W, 3), got {normal_texture.shape}")
     out = np.empty((n, 3))
-    _shade(normal_texture, albedo, bool(wrap), geometric, np.ascontiguousarray(uv[:, 0]),
-           np.ascontiguousarray(uv[:, 1]), np.ascontiguousarray(view, dtype=np.float64),
-           light, radiance, visibility, np.asarray(model.ambient, dtype=np.float64),
+    _shade(frozen(normal_texture), frozen(albedo), bool(wrap), geometric, frozen(uv[:, 0]),
+           frozen(uv[:, 1]), frozen(np.asarray(view, dtype=np.float64)), frozen(light),
+           frozen(radiance), frozen(visibility), frozen(np.asarray(model.ambient, np.float64)),
            model.ka, model.kd, model.ks, model.shininess, out)
     return out

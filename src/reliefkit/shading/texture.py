@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numba import device, kernel, prange
+from .._numba import device, frozen, kernel, prange
 from ..materials.sampling import texel_cell
 
 
@@ -39,6 +39,5 @@ def sample_rgb(texture: np.ndarray, uv: np.ndarray, *, wrap: bool = True) -> np.
         raise ValueError(f"an RGB texture must have shape (H, W, 3), got {texture.shape}")
     points = np.ascontiguousarray(uv, dtype=np.float64).reshape(-1, 2)
     out = np.empty((points.shape[0], 3))
-    _sample_rgb(texture, bool(wrap), np.ascontiguousarray(points[:, 0]),
-                np.ascontiguousarray(points[:, 1]), out)
+    _sample_rgb(frozen(texture), bool(wrap), frozen(points[:, 0]), frozen(points[:, 1]), out)
     return out
