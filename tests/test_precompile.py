@@ -44,3 +44,14 @@ def test_the_jobs_call_every_kernel_with_one_set_of_types(tmp_path):
     counts = dict(line.rsplit(" ", 1) for line in done.stdout.splitlines())
     assert len(counts) >= 20  # every module's kernels were found
     assert {name: n for name, n in counts.items() if n != "1"} == {}
+
+
+def test_the_kernels_cache_is_the_one_the_precompilation_fills():
+    """pytest imports numba before reliefkit (for a warning filter), and a numba imported first
+    would keep its default cache (__pycache__ beside the sources, empty in a fresh checkout)."""
+    from reliefkit import _numba
+
+    folder = _numba._cache_dir()
+    assert sys.modules["numba"].config.CACHE_DIR == str(folder)
+    for dispatcher in _numba.KERNELS:
+        assert dispatcher._cache._cache_path.startswith(str(folder))
