@@ -62,7 +62,7 @@ import numpy as np
 from scipy import ndimage
 
 from .._atomic import atomic_path
-from .._numba import device, kernel, prange
+from .._numba import device, frozen, kernel, prange
 from .._progress_delayed import LazyProgress
 from .field import HeightField
 from .precompute import Precompute
@@ -427,8 +427,8 @@ def pack_rg16(heights: np.ndarray, cones: np.ndarray, *, encode: bool = True) ->
     -------
     (H, W, 2) float32
     """
-    heights = np.ascontiguousarray(heights)
-    cones = np.ascontiguousarray(cones)
+    heights = frozen(heights)
+    cones = frozen(cones)
     if heights.shape != cones.shape or heights.ndim != 2:
         raise ValueError(f"heights {heights.shape} and cones {cones.shape} must be one 2-D shape")
     out = np.empty((*heights.shape, 2), dtype=np.float32)

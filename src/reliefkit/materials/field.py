@@ -9,6 +9,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from .._numba import frozen
 from . import sampling
 
 Addressing = Literal["wrap", "clamp"]
@@ -116,8 +117,7 @@ class HeightField:
         flat = points.reshape(-1, 2)
         out = np.empty(flat.shape[0], dtype=np.float64)
         sampling.sample_many(
-            self.heights, self.wrap, np.ascontiguousarray(flat[:, 0]),
-            np.ascontiguousarray(flat[:, 1]), out,
+            self.heights, self.wrap, frozen(flat[:, 0]), frozen(flat[:, 1]), out,
         )
         self.fetches += flat.shape[0]
         return out.reshape(points.shape[:-1])
@@ -131,8 +131,7 @@ class HeightField:
         flat = points.reshape(-1, 2)
         out = np.empty(flat.shape, dtype=np.float64)
         sampling.gradient_many(
-            self.heights, self.wrap, np.ascontiguousarray(flat[:, 0]),
-            np.ascontiguousarray(flat[:, 1]), out,
+            self.heights, self.wrap, frozen(flat[:, 0]), frozen(flat[:, 1]), out,
         )
         return out.reshape(points.shape)
 

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from .._numba import device
+from .._numba import device, frozen
 from ..materials.sampling import bilinear
 from ._silhouette import SILHOUETTES, bent_gap, ray_height, volume_exit
 from .registry import Param
@@ -52,12 +52,11 @@ def layer_params(n_min: int, n_max: int, layers: int) -> tuple[Param, ...]:
 
 
 def search_columns(rays) -> tuple[np.ndarray, ...]:
-    """(P0_u, P0_v, V_u, V_v, V_h, t_max) as contiguous float64 columns: search methods start
-    at P0 and end at the top of the volume."""
+    """(P0_u, P0_v, V_u, V_v, V_h, t_max) as read-only contiguous float64 columns: search
+    methods start at P0 and end at the top of the volume."""
     p0 = rays.p0
     _, _, vu, vv, vh = rays.columns()
-    return (np.ascontiguousarray(p0[:, 0]), np.ascontiguousarray(p0[:, 1]), vu, vv, vh,
-            np.ascontiguousarray(rays.t_max))
+    return frozen(p0[:, 0]), frozen(p0[:, 1]), vu, vv, vh, frozen(rays.t_max)
 
 
 #: rays per work item of a search kernel (one scratch buffer each)

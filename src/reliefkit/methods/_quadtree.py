@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numba import device, njit
+from .._numba import device, frozen, njit
 from ..materials.maxmip import node_cells
 from ._walk import _exit_t, _locate
 
@@ -68,7 +68,8 @@ def locate(t, sx, sy, rows, cols, wrap, p0u, p0v, vu, vv):
 
 
 def columns(rays):
-    """(P0_u, P0_v, V_u, V_v, V_h) as contiguous float64 columns (the walk starts from P0)."""
+    """(P0_u, P0_v, V_u, V_v, V_h) as read-only contiguous float64 columns (the walk starts
+    from P0)."""
     p0 = rays.p0
     _, _, vu, vv, vh = rays.columns()
-    return np.ascontiguousarray(p0[:, 0]), np.ascontiguousarray(p0[:, 1]), vu, vv, vh
+    return frozen(p0[:, 0]), frozen(p0[:, 1]), vu, vv, vh

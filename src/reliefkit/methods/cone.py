@@ -38,7 +38,7 @@ import math
 
 import numpy as np
 
-from .._numba import device, kernel, prange
+from .._numba import device, frozen, kernel, prange
 from ..materials.conemap import cone_map, pack_rg16
 from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
@@ -153,8 +153,8 @@ def _kernel(field, rays, prepared, *, cone_steps, binary_steps, silhouettes):
     iterations = np.empty(n, dtype=np.int32)
     converged = np.empty(n, dtype=np.bool_)
     hit = np.empty(n, dtype=np.bool_)
-    _cone(prepared, field.wrap, pu, pv, vu, vv, vh, t_max, rays.scale, cone_steps, binary_steps,
-          rays.bend_column(), silhouettes, t, fetches, iterations, converged, hit)
+    _cone(frozen(prepared), field.wrap, pu, pv, vu, vv, vh, t_max, rays.scale, cone_steps,
+          binary_steps, rays.bend_column(), silhouettes, t, fetches, iterations, converged, hit)
     if silhouettes:
         return t, fetches, iterations, converged, hit
     return t, fetches, iterations, converged

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numba import kernel, prange
+from .._numba import frozen, kernel, prange
 from ..materials.maps import TextureMap
 from ..materials.pyramid import min_max_pyramid
 from ._walk import trace_ray
@@ -79,8 +79,8 @@ def walk(field, rays, pyramid):
     alone. ``pyramid`` is a :class:`MinMaxPyramid` of ``field``, or None to solve every cell.
     """
     p0 = rays.p0
-    p0u = np.ascontiguousarray(p0[:, 0])
-    p0v = np.ascontiguousarray(p0[:, 1])
+    p0u = frozen(p0[:, 0])
+    p0v = frozen(p0[:, 1])
     _, _, vu, vv, vh = rays.columns()
     n = p0u.shape[0]
     t = np.empty(n)
@@ -90,8 +90,8 @@ def walk(field, rays, pyramid):
     # Without a pyramid the walk solves every cell the ray crosses (the same roots).
     use_pyramid = pyramid is not None
     maxima = pyramid.maxima if use_pyramid else np.zeros((1, 1, 1), dtype=np.float32)
-    _exact(field.heights, field.wrap, maxima, use_pyramid, p0u, p0v, vu, vv, vh, rays.scale, t,
-           fetches, cells, converged)
+    _exact(field.heights, field.wrap, frozen(maxima), use_pyramid, p0u, p0v, vu, vv, vh,
+           rays.scale, t, fetches, cells, converged)
     return t, fetches, cells, converged
 
 

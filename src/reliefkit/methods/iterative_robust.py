@@ -106,7 +106,7 @@ import math
 
 import numpy as np
 
-from .._numba import device, kernel, prange
+from .._numba import device, frozen, kernel, prange
 from ..materials import conemap
 from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
@@ -333,7 +333,7 @@ def _prepare(field, **params):
     # height and encoded cone in 16-bit channels, as shipped; the cone rounded down (narrower)
     texture = conemap.pack_rg16(field.heights, cones)
     # the exact cell solve reads the same 16-bit heights as the R channel
-    heights = np.ascontiguousarray(texture[..., 0])
+    heights = frozen(texture[..., 0])
     report = Precompute("conservative cone map", built.seconds, int(texture.size * 2),
                         built.cached)
     return (texture, heights), report
@@ -361,10 +361,9 @@ def _kernel(field, rays, prepared, *, max_steps, budget, overrelax, silhouettes)
     iterations = np.empty(n, dtype=np.int32)
     converged = np.empty(n, dtype=np.bool_)
     hit = np.empty(n, dtype=np.bool_)
-    _robust(texture, heights, field.wrap, np.ascontiguousarray(p0[:, 0]),
-            np.ascontiguousarray(p0[:, 1]), vu, vv, vh, rays.scale, max_steps,
-            budget, overrelax, rays.bend_column(), silhouettes, t, fetches,
-            iterations, converged, hit)
+    _robust(frozen(texture), heights, field.wrap, frozen(p0[:, 0]), frozen(p0[:, 1]), vu, vv, vh,
+            rays.scale, max_steps, budget, overrelax, rays.bend_column(), silhouettes, t,
+            fetches, iterations, converged, hit)
     if silhouettes:
         return t, fetches, iterations, converged, hit
     return t, fetches, iterations, converged

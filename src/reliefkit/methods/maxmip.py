@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numba import kernel, prange
+from .._numba import frozen, kernel, prange
 from ..materials.maxmip import max_mip, node_max
 from ._quadtree import columns, locate, node_exit, routine, same_node
 from ._silhouette import SILHOUETTES, plane_crossing, ray_volume
@@ -141,7 +141,8 @@ def _kernel(field, rays, mip, *, max_iterations, silhouettes):
     fetches = np.empty(n, dtype=np.int32)
     converged = np.empty(n, dtype=np.bool_)
     hit = np.empty(n, dtype=np.bool_)
-    _maxmip(field.heights, field.wrap, mip.data, mip.offsets, mip.rows, mip.cols, p0u, p0v, vu,
+    _maxmip(field.heights, field.wrap, frozen(mip.data), frozen(mip.offsets), frozen(mip.rows),
+            frozen(mip.cols), p0u, p0v, vu,
             vv, vh, rays.scale, max_iterations, rays.bend_column(), silhouettes, t, fetches,
             converged, hit)
     if silhouettes:

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numba import kernel, prange
+from .._numba import frozen, kernel, prange
 from ..materials.maxmip import max_mip, node_max
 from ..materials.sampling import bilinear
 from ._quadtree import columns, locate, node_exit, routine
@@ -151,7 +151,8 @@ def _kernel(field, rays, mip, *, max_iterations, refinement_steps, silhouettes):
     iterations = np.empty(n, dtype=np.int32)
     converged = np.empty(n, dtype=np.bool_)
     hit = np.empty(n, dtype=np.bool_)
-    _qdm(field.heights, field.wrap, mip.data, mip.offsets, mip.rows, mip.cols, p0u, p0v, vu, vv,
+    _qdm(field.heights, field.wrap, frozen(mip.data), frozen(mip.offsets), frozen(mip.rows),
+         frozen(mip.cols), p0u, p0v, vu, vv,
          vh, rays.scale, max_iterations, refinement_steps, rays.bend_column(), silhouettes, t,
          fetches, iterations, converged, hit)
     if silhouettes:

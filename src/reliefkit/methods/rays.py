@@ -88,14 +88,10 @@ class Rays:
         return self.uv_mesh - self.t_ref[:, None] * self.view[:, :2]
 
     def columns(self) -> tuple[np.ndarray, ...]:
-        """(u_mesh, v_mesh, V_u, V_v, V_h) as contiguous float64 columns for the kernels."""
-        return (
-            np.ascontiguousarray(self.uv_mesh[:, 0]),
-            np.ascontiguousarray(self.uv_mesh[:, 1]),
-            np.ascontiguousarray(self.view[:, 0]),
-            np.ascontiguousarray(self.view[:, 1]),
-            np.ascontiguousarray(self.view[:, 2]),
-        )
+        """(u_mesh, v_mesh, V_u, V_v, V_h) as read-only contiguous float64 columns for the
+        kernels (:func:`reliefkit._numba.frozen`)."""
+        return (frozen(self.uv_mesh[:, 0]), frozen(self.uv_mesh[:, 1]), frozen(self.view[:, 0]),
+                frozen(self.view[:, 1]), frozen(self.view[:, 2]))
 
     def bend_column(self) -> np.ndarray:
         """The per-ray bend as a read-only contiguous float64 column (zeros on a flat surface)."""

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numba import kernel, prange
+from .._numba import frozen, kernel, prange
 from ..materials.field import HeightField
 from ..materials.sampling import bilinear
 
@@ -122,7 +122,7 @@ def shadow_visibility(
         raise ValueError(f"penumbra must be positive, got {penumbra!r}")
     visibility = np.empty(light.shape[:2])
     fetches = np.empty(n, dtype=np.int32)
-    _march(field.heights, field.wrap, np.ascontiguousarray(points[:, 0]),
-           np.ascontiguousarray(points[:, 1]), light, scale, int(steps),
+    _march(field.heights, field.wrap, frozen(points[:, 0]), frozen(points[:, 1]), frozen(light),
+           scale, int(steps),
            _HARD if mode == "hard" else _SOFT, float(bias), float(penumbra), visibility, fetches)
     return visibility, fetches
