@@ -81,9 +81,9 @@ def measure(cell: Cell) -> dict[str, Any]:
     params = dict(cell.params)
     truth = _truth(cell.material, cell.size, cell.theta, cell.phi, cell.scale, cell.resolution,
                    cell.reference)
-    # warm-up on two rays: the kernel's compile (or cache load) and the method's precomputation
-    # are not part of the per-frame time (one ray would compile numba's contiguous variant of
-    # the column slices, not the strided one the full trace runs)
+    # warm-up on one ray: the kernel's compile (or cache load) and the method's precomputation
+    # are not part of the per-frame time (the kernels' inputs pass read-only and contiguous
+    # whatever the number of rays, reliefkit._numba.frozen, so one ray gives the trace's types)
     registry.trace(cell.method, field_, uv[:1, :2], view, scale=cell.scale,
                    reference=cell.reference, **params)
     start = time.perf_counter()

@@ -79,8 +79,8 @@ def warm_up(method: str, field: HeightField, uv: np.ndarray, view: np.ndarray, *
     report = registry.prepare(method, field, **params)
     tic = time.perf_counter()
     if uv.shape[0]:
-        # two rays, not one: numba types a one-element column slice as contiguous and would
-        # compile a second version for the strided slices of the real trace
+        # a few rays give the real trace's argument types: the kernels' inputs pass read-only
+        # and contiguous whatever their number (reliefkit._numba.frozen)
         registry.trace(method, field, uv[:2], view[:2], scale=scale, reference=reference,
                        bend=None if bend is None else bend[:2], **params)
     return {"precompute": report.seconds if report is not None else 0.0,
