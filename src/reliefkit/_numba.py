@@ -61,7 +61,7 @@ import numba  # noqa: E402
 # ... and a process may have imported numba before this module (pytest does, to resolve a
 # warning filter that names a numba warning): its config then holds the default, the
 # __pycache__ folders, which every fresh checkout starts empty
-if os.environ.get("NUMBA_CACHE_DIR") and numba.config.CACHE_DIR != os.environ["NUMBA_CACHE_DIR"]:
+if os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
 njit = numba.njit

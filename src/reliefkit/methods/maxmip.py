@@ -142,9 +142,8 @@ def _kernel(field, rays, mip, *, max_iterations, silhouettes):
     converged = np.empty(n, dtype=np.bool_)
     hit = np.empty(n, dtype=np.bool_)
     _maxmip(field.heights, field.wrap, frozen(mip.data), frozen(mip.offsets), frozen(mip.rows),
-            frozen(mip.cols), p0u, p0v, vu,
-            vv, vh, rays.scale, max_iterations, rays.bend_column(), silhouettes, t, fetches,
-            converged, hit)
+            frozen(mip.cols), p0u, p0v, vu, vv, vh, rays.scale, max_iterations,
+            rays.bend_column(), silhouettes, t, fetches, converged, hit)
     if silhouettes:
         return t, fetches, fetches.copy(), converged, hit
     return t, fetches, fetches.copy(), converged

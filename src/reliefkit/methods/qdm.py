@@ -152,9 +152,8 @@ def _kernel(field, rays, mip, *, max_iterations, refinement_steps, silhouettes):
     converged = np.empty(n, dtype=np.bool_)
     hit = np.empty(n, dtype=np.bool_)
     _qdm(field.heights, field.wrap, frozen(mip.data), frozen(mip.offsets), frozen(mip.rows),
-         frozen(mip.cols), p0u, p0v, vu, vv,
-         vh, rays.scale, max_iterations, refinement_steps, rays.bend_column(), silhouettes, t,
-         fetches, iterations, converged, hit)
+         frozen(mip.cols), p0u, p0v, vu, vv, vh, rays.scale, max_iterations, refinement_steps,
+         rays.bend_column(), silhouettes, t, fetches, iterations, converged, hit)
     if silhouettes:
         return t, fetches, iterations, converged, hit
     return t, fetches, iterations, converged

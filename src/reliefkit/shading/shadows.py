@@ -123,6 +123,6 @@ def shadow_visibility(
     visibility = np.empty(light.shape[:2])
     fetches = np.empty(n, dtype=np.int32)
     _march(field.heights, field.wrap, frozen(points[:, 0]), frozen(points[:, 1]), frozen(light),
-           scale, int(steps),
-           _HARD if mode == "hard" else _SOFT, float(bias), float(penumbra), visibility, fetches)
+           scale, int(steps), _HARD if mode == "hard" else _SOFT, float(bias), float(penumbra),
+           visibility, fetches)
     return visibility, fetches
