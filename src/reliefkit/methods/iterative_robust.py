@@ -25,9 +25,12 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
 4. **Certified by the landing's cell.** A step lands on the far side of the cell that holds the
    cone's boundary (just before the ray leaves it): the landing's patch is that cell's, so the
    part of the step past the cone is solved exactly by the quadratic at no extra fetch, and a
-   root there is the hit (exact). Where the cone is narrow — beside a wall, or a ray running
-   just above a slope — this walks the ray a cell a fetch; a cone step that leaves the cell
-   moves it further.
+   root there is the hit (exact). The same solve goes on past the point, to where the ray
+   leaves the cell: the quad is in hand, so a crossing ahead of the point in its cell is the
+   hit too, and where the cone's boundary lies inside the point's cell the ray is free to the
+   cell's far side, and the next landing is in the cell after it. Where the cone is narrow —
+   beside a wall, or a ray running just above a slope — this walks the ray a cell a fetch; a
+   cone step that leaves the cell moves it further.
 5. **Longer steps, verified.** Where the cone step spans at least ``2·budget`` texels, or the
    gap is within ``2·budget`` texels of the ray (the surface is about to be met) and no check
    has failed since the cone was last that wide, the step is ``overrelax`` cone steps instead
@@ -241,7 +244,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             else:
                 d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
             t = t_b
-            if longer and d < 0.0:
+            covered = longer and d < 0.0
+            if covered:
                 # 5. above the surface after a longer step: covered back to t_a by the landing
                 # point's cone, c·(g_n + u·rise) > u·r (× (1 − g)), or back to the cone step's
                 # landing
@@ -256,23 +260,26 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                     longer = False
                     creeping = True
                     continue
-            else:
-                # 4. the part of [t_b, t_a] in the landing's cell, exactly: from t_a where the
-                # cell holds it, else (after a longer step that landed under the surface, or a
-                # landing that passed cells, 6.) from where the ray enters the cell
-                entry = min(_cell_entry(cj, sx, cols, wrap, kx, ox),
-                            _cell_entry(ci, sy, rows, wrap, ky, oy))
-                t_hi = entry if entry < t_a - nudge else t_a
-                found, t_root = _solve_cell(heights, wrap, ci, cj, t_b, t_hi, pu, pv, du, dv, a,
-                                            s, q, t_max)
-                if found:
-                    if t_hi < t_a and t_root >= t_hi:
-                        # under already where the ray enters the cell: the crossing lies in the
-                        # step's uncovered part, at most 2·budget texels; its secant point
-                        t_root = min(max(t_b + (t_p - t_b) * d / (d + g_p), t_hi), t_a)
-                    t = t_root
-                    done = True
-                    break
+            # 4. the landing's cell, exactly, on to where the ray leaves it: from the point where
+            # its cone covered the step behind it (5.), else from t_a where the cell holds it,
+            # else (after a longer step that landed under the surface, or a landing that passed
+            # cells, 6.) from where the ray enters the cell; the quad is in hand, so the part
+            # ahead of the point is solved too, and a crossing there is the hit
+            entry = min(_cell_entry(cj, sx, cols, wrap, kx, ox),
+                        _cell_entry(ci, sy, rows, wrap, ky, oy))
+            t_hi = t_b if covered else (entry if entry < t_a - nudge else t_a)
+            t_free = max(max(_cell_exit(cj, sx, cols, wrap, kx, ox),
+                             _cell_exit(ci, sy, rows, wrap, ky, oy)), t_end)
+            found, t_root = _solve_cell(heights, wrap, ci, cj, t_free, t_hi, pu, pv, du, dv, a,
+                                        s, q, t_max)
+            if found:
+                if t_hi < t_a and t_root >= t_hi and not covered:
+                    # under already where the ray enters the cell: the crossing lies in the
+                    # step's uncovered part, at most 2·budget texels; its secant point
+                    t_root = min(max(t_b + (t_p - t_b) * d / (d + g_p), t_hi), t_a)
+                t = t_root
+                done = True
+                break
             if at_end:
                 missed = True  # where the ray leaves the volume through its top
                 break
@@ -289,7 +296,9 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                 drop_c = c * gap * a / (c * a + b * (1.0 - c))
             t_p = t_b
             g_p = gap
-            t_a = t_b - drop_c * t_max  # the paper's update with the cone's gain, formula (5)
+            # the paper's update with the cone's gain, formula (5); where the cone's boundary
+            # lies in the point's own cell, the cell's solve reaches further
+            t_a = min(t_b - drop_c * t_max, t_free)
             # 4. the landing: the far side of the cell that holds the cone's boundary (6.: with
             # a budget over a texel, the point budget − 1 texels past it, the cells between
             # taken as empty); where that is the end of the volume, the patch there holds the

@@ -9,7 +9,9 @@
 //  4. each fetch reads the texel quad of the cell the point lies in (height and cone at the
 //     point, bilinear, and the cell's patch): a step lands just before the ray leaves the cell
 //     that holds the cone's boundary, so the part past the cone is solved exactly by the
-//     patch's quadratic, and a root there is the hit;
+//     patch's quadratic, and a root there is the hit; the solve goes on past the point to where
+//     the ray leaves its cell, so a cone boundary inside the point's own cell frees the ray to
+//     the cell's far side;
 //  5. where the cone step spans 2·budget texels, or the gap is within 2·budget texels and no
 //     check has failed since the cone was last that wide, a step that would leave the cell is
 //     `overrelax` cone steps instead (at most 2·budget texels past the cone, at least budget),
@@ -211,7 +213,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         d = h - ray_h;
 #endif
         t = t_b;
-        if (longer && d < 0.0) {
+        bool covered = longer && d < 0.0;
+        if (covered) {
             // 5. above the surface after a longer step: covered back to t_a by the landing's
             // cone, or back to the cone step's landing
             float u = (t_a - t_b) * inv_t_max;
@@ -226,49 +229,49 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
                 creeping = true;
                 continue;
             }
-        } else {
-            // 4. the part of [t_b, t_a] in the landing's cell, exactly: from t_a where the cell
-            // holds it, else (after a longer step that landed under the surface, or a landing
-            // that passed cells, 6.) from where the ray enters the cell; s·h − H on the patch
-            // is c0 + c1·τ + c2·τ², τ = t − t_hi
-            float entry = min(rk_axis_entry(ax, cj), rk_axis_entry(ay, ci));
-            t_hi = entry < t_a - nudge ? entry : t_a;
-            float qx = px + (t_hi - t_b) * ax.rate;
-            float qy = py + (t_hi - t_b) * ay.rate;
-            float ka = hs.z - hs.w;
-            float kb = hs.x - hs.w;
-            float kc = hs.w - hs.z - hs.x + hs.y;
-            float c0 = s16 * (hs.w + ka * qx + kb * qy + kc * qx * qy) - t_hi * a;
-            float c1 = s16 * (ka * ax.rate + kb * ay.rate + kc * (qx * ay.rate + qy * ax.rate))
-                       - a;
-            float c2 = c2_rate * kc;
+        }
+        // 4. the landing's cell, exactly, on to where the ray leaves it (the quad is in hand, so
+        // the part ahead of the point is solved too): from the point where its cone covered the
+        // step behind it (5.), else from t_a where the cell holds it, else (after a longer step
+        // that landed under the surface, or a landing that passed cells, 6.) from where the ray
+        // enters the cell; s·h − H on the patch is c0 + c1·τ + c2·τ², τ = t − t_hi
+        float entry = min(rk_axis_entry(ax, cj), rk_axis_entry(ay, ci));
+        t_hi = covered ? t_b : (entry < t_a - nudge ? entry : t_a);
+        float t_free = max(max(rk_axis_exit(ax, cj), rk_axis_exit(ay, ci)), t_end);
+        float qx = px + (t_hi - t_b) * ax.rate;
+        float qy = py + (t_hi - t_b) * ay.rate;
+        float ka = hs.z - hs.w;
+        float kb = hs.x - hs.w;
+        float kc = hs.w - hs.z - hs.x + hs.y;
+        float c0 = s16 * (hs.w + ka * qx + kb * qy + kc * qx * qy) - t_hi * a;
+        float c1 = s16 * (ka * ax.rate + kb * ay.rate + kc * (qx * ay.rate + qy * ax.rate)) - a;
+        float c2 = c2_rate * kc;
 #ifdef RK_SILHOUETTES
-            float big_t = t_max - t_hi;
-            c0 -= ray.bend * big_t * big_t;
-            c1 += 2.0 * ray.bend * big_t;
-            c2 -= ray.bend;
+        float big_t = t_max - t_hi;
+        c0 -= ray.bend * big_t * big_t;
+        c1 += 2.0 * ray.bend * big_t;
+        c2 -= ray.bend;
 #endif
-            poly = vec3(c0, c1, c2);
-            lo = t_b - t_hi;
-            // the largest root on [lo, 0], split at the extremum τ* = −c1/(2·c2) where it
-            // lies inside (the upper piece first), without dividing: τ* is in (lo, 0) where
-            // c1·w > 0 and (−c1 − w·lo)·w > 0 (w = 2·c2), and f(τ*) = c0 − c1²/(2w) ≥ 0 where
-            // (c0·w·2 − c1²)·w ≥ 0
-            float w = 2.0 * c2;
-            bool inside = c1 * w > 0.0 && (-c1 - w * lo) * w > 0.0;
-            bool top = (2.0 * c0 * w - c1 * c1) * w >= 0.0;
-            bool upper = c0 < 0.0 && inside && top;
-            bool lower = c0 < 0.0 && !upper && rk_poly(c0, c1, c2, lo) >= 0.0;
-            if (c0 >= 0.0 || upper || lower) {
-                // the hit, solved after the loop: the piece's root, or where the ray is under
-                // already at a cell entry below t_a (the crossing then lies in the step's
-                // uncovered part, at most 2·budget texels) the secant point of the step
-                secant = t_hi < t_a && c0 >= 0.0;
-                from_star = upper;
-                to_star = lower && inside;
-                done = true;
-                break;
-            }
+        poly = vec3(c0, c1, c2);
+        lo = t_free - t_hi;
+        // the largest root on [lo, 0], split at the extremum τ* = −c1/(2·c2) where it lies
+        // inside (the upper piece first), without dividing: τ* is in (lo, 0) where c1·w > 0 and
+        // (−c1 − w·lo)·w > 0 (w = 2·c2), and f(τ*) = c0 − c1²/(2w) ≥ 0 where
+        // (c0·w·2 − c1²)·w ≥ 0
+        float w = 2.0 * c2;
+        bool inside = c1 * w > 0.0 && (-c1 - w * lo) * w > 0.0;
+        bool top = (2.0 * c0 * w - c1 * c1) * w >= 0.0;
+        bool upper = c0 < 0.0 && inside && top;
+        bool lower = c0 < 0.0 && !upper && rk_poly(c0, c1, c2, lo) >= 0.0;
+        if (c0 >= 0.0 || upper || lower) {
+            // the hit, solved after the loop: the piece's root, or where the ray is under
+            // already at a cell entry below t_a (the crossing then lies in the step's uncovered
+            // part, at most 2·budget texels) the secant point of the step
+            secant = !covered && t_hi < t_a && c0 >= 0.0;
+            from_star = upper;
+            to_star = lower && inside;
+            done = true;
+            break;
         }
 #ifdef RK_SILHOUETTES
         if (at_end) {
@@ -291,7 +294,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #endif
         t_p = t_b;
         g_p = gap;
-        t_a = t_b - drop_c * t_max;  // the paper's update with the cone's gain, formula (5)
+        // the paper's update with the cone's gain, formula (5); where the cone's boundary lies
+        // in the point's own cell, the cell's solve reaches further
+        t_a = min(t_b - drop_c * t_max, t_free);
         // 4. the landing: the far side of the cell that holds the cone's boundary (6.: with a
         // budget over a texel, the point budget − 1 texels past it, the cells between taken as
         // empty); where that is the end of the volume, the patch there holds the rest
