@@ -17,10 +17,23 @@ def test_rounding_keeps_the_bound(values, encoding):
     top = 255 if encoding == "unorm8" else 65535
     assert np.all(up.astype(np.float64) >= x)
     assert np.all(down.astype(np.float64) <= x)
-    assert np.all(up - down <= 1.0 / top + 1e-7)
+    # each within a code of the value, and a code more only where float32 could not hold the
+    # nearer code's value on the right side of it (within float32's rounding of the value)
+    slack = 4.0 * np.finfo(np.float32).eps
+    assert np.all(up.astype(np.float64) - x <= 1.0 / top + slack)
+    assert np.all(x - down.astype(np.float64) <= 1.0 / top + slack)
     # every stored value is one texel code: the upload is exact
     for q in (up, down, quantize(x, encoding)):
         assert np.allclose(codes(q, encoding) / top, q, atol=1e-7, rtol=0)
+
+
+def test_a_code_float32_cannot_hold_on_the_right_side_goes_one_further():
+    # 32033/65535 in float32 falls below this value, 3e-4 of a code under that code
+    x = 0.4887922440155291
+    up = quantize(x, "unorm16", "up")
+    assert float(up) >= x and round(float(up) * 65535) == 32034
+    assert round(float(quantize(x, "unorm16", "down")) * 65535) == 32032
+    assert round(float(quantize([x], "unorm16", "up")[0]) * 65535) == 32034
 
 
 def test_bad_encoding_and_shape():

@@ -1,8 +1,10 @@
 """Evaluation: error against ``exact``, cost, image metrics, sweeps, plots, reports, claims.
 
->>> from reliefkit.evaluate import SweepSpec, run_sweep   # doctest: +SKIP
->>> spec = SweepSpec.from_toml("sweep.toml")               # doctest: +SKIP
->>> run_sweep(spec, "results.db")                          # doctest: +SKIP
+A sweep, from a spec file (``docs/evaluation.md``) to a results database::
+
+    from reliefkit.evaluate import SweepSpec, run_sweep
+    spec = SweepSpec.from_toml("sweep.toml")
+    run_sweep(spec, "results.db")
 """
 
 from __future__ import annotations

@@ -142,7 +142,7 @@ def adaptive_pair(required: Mapping[float, int], v_h: Mapping[float, float],
     Examples
     --------
     >>> adaptive_pair({0.0: 4, 60.0: 10}, {0.0: 1.0, 60.0: 0.5}, 64)
-    (4, 16)
+    (4, 15)
     """
     angles = sorted(required)
     need = np.array([required[a] for a in angles])

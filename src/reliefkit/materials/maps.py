@@ -50,10 +50,10 @@ def quantize(values: npt.ArrayLike, encoding: Encoding, rounding: Rounding = "ne
 
     Examples
     --------
-    >>> float(quantize(0.5, "unorm8", "up")) * 255
-    128.0
-    >>> float(quantize(0.5, "unorm8", "down")) * 255
-    127.0
+    >>> round(float(quantize(0.5, "unorm8", "up")) * 255)
+    128
+    >>> round(float(quantize(0.5, "unorm8", "down")) * 255)
+    127
     """
     array = np.asarray(values, dtype=np.float64)
     if encoding == "float32":
@@ -70,6 +70,7 @@ def quantize(values: npt.ArrayLike, encoding: Encoding, rounding: Rounding = "ne
         steps = np.rint(scaled)
     else:
         raise ValueError(f"rounding must be nearest, up or down, got {rounding!r}")
+    steps = np.array(steps, dtype=np.float64, ndmin=1)  # a scalar too takes the corrections
     out = (steps / top).astype(np.float32)
     # float32 cannot hold every code/top exactly: where that crossed the value, one code further
     if rounding == "up":
@@ -78,7 +79,7 @@ def quantize(values: npt.ArrayLike, encoding: Encoding, rounding: Rounding = "ne
     elif rounding == "down":
         high = out.astype(np.float64) > array
         out[high] = (np.maximum(steps[high] - 1, 0) / top).astype(np.float32)
-    return out
+    return out.reshape(array.shape)
 
 
 def codes(values: npt.ArrayLike, encoding: Encoding) -> np.ndarray:

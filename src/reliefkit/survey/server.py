@@ -88,8 +88,12 @@ class SurveyServer:
 
     Examples
     --------
-    >>> server = SurveyServer("study")  # doctest: +SKIP
-    >>> server.start(); print(server.url); server.stop()  # doctest: +SKIP
+    A study folder served on a free local port (as ``reliefkit survey serve`` does)::
+
+        server = SurveyServer("study")
+        server.start()
+        print(server.url)
+        server.stop()
     """
 
     def __init__(self, study: str | os.PathLike[str] | Study, host: str = "127.0.0.1",

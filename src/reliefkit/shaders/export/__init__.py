@@ -108,7 +108,8 @@ def export(method: str, target: str = "glsl330", *, depth_map: bool = False,
     Examples
     --------
     >>> from reliefkit.shaders.export import export
-    >>> "RkHit rk_iterative(RkRay ray, int max_iterations, float threshold)" in export("iterative")
+    >>> head = "RkHit rk_iterative(RkRay ray, int max_iterations, "
+    >>> head + "float threshold, bool silhouettes)" in export("iterative")
     True
     """
     if target not in TARGETS:
