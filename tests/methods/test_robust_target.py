@@ -82,3 +82,32 @@ def test_the_cells_a_step_lands_in_are_the_walks_cells(c, velocity, p0, wrap):
         (walk_entry == own_entry == np.inf)
     if np.isfinite(own_exit) and np.isfinite(own_entry):
         assert own_exit < own_entry  # the ray is in the cell between the two, going down
+
+
+@pytest.mark.parametrize("backend", ["cpu", "gl"])
+def test_a_crossing_in_the_first_fetchs_cell_takes_that_fetch_alone(backend):
+    # each fetch's quad is solved on past the point, to where the ray leaves the cell: on a
+    # constant height just under the top, a ray that meets it in the cell of its entry point
+    # stops at its first fetch (it took two before: the landing read the same quad again)
+    n, h, s = 64, 63569 / 65535, 0.1  # a 16-bit code: the map stores it exactly
+    field = rk.HeightField(np.full((n, n), h))
+    view = rk.view_vector(60.0, 30.0)
+    uv = (np.random.default_rng(3).random((512, 2)) * 4096).round() / 4096  # float32-exact
+    if backend == "cpu":
+        hits = rk.trace("iterative_robust", field, uv, view, scale=s)
+    else:
+        from reliefkit.render import gl
+
+        hits = gl.trace("iterative_robust", field, uv, view, scale=s)
+    t_hit = s * h / view[2]
+    assert np.allclose(hits.t, t_hit, rtol=1e-4 if backend == "gl" else 1e-9)
+    # the cells (along u and v) of the entry point and of the hit, and how near a boundary
+    # each point lies (float32 may put one a hair across it)
+    t_top = s / view[2]  # where the ray enters the volume (uv is where it meets the bottom)
+    entry, found = (uv + t_top * view[:2]) * n - 0.5, (uv + t_hit * view[:2]) * n - 0.5
+    same = np.all(np.floor(entry) == np.floor(found), axis=1)
+    margin = np.minimum(np.abs(entry - np.rint(entry)), np.abs(found - np.rint(found)))
+    clear = np.all(margin > 1e-3, axis=1)
+    assert 0.3 < same[clear].mean() < 0.95  # both kinds of ray are in the sample
+    assert np.all(hits.fetches[same & clear] == 1)
+    assert np.all(hits.fetches[~same & clear] <= 2)
