@@ -265,9 +265,12 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             # else (after a longer step that landed under the surface, or a landing that passed
             # cells, 6.) from where the ray enters the cell; the quad is in hand, so the part
             # ahead of the point is solved too, and a crossing there is the hit
-            entry = min(_cell_entry(cj, sx, cols, wrap, kx, ox),
-                        _cell_entry(ci, sy, rows, wrap, ky, oy))
-            t_hi = t_b if covered else (entry if entry < t_a - nudge else t_a)
+            if covered:
+                t_hi = t_b
+            else:
+                entry = min(_cell_entry(cj, sx, cols, wrap, kx, ox),
+                            _cell_entry(ci, sy, rows, wrap, ky, oy))
+                t_hi = entry if entry < t_a - nudge else t_a
             t_free = max(max(_cell_exit(cj, sx, cols, wrap, kx, ox),
                              _cell_exit(ci, sy, rows, wrap, ky, oy)), t_end)
             found, t_root = _solve_cell(heights, wrap, ci, cj, t_free, t_hi, pu, pv, du, dv, a,
