@@ -111,3 +111,31 @@ def test_a_crossing_in_the_first_fetchs_cell_takes_that_fetch_alone(backend):
     assert 0.3 < same[clear].mean() < 0.95  # both kinds of ray are in the sample
     assert np.all(hits.fetches[same & clear] == 1)
     assert np.all(hits.fetches[~same & clear] <= 2)
+
+
+@pytest.mark.parametrize("backend", ["cpu", "gl"])
+def test_a_rest_of_the_ray_within_two_budgets_takes_no_more_fetches(backend):
+    # on a constant height a quarter up, at 45° and s = 0.1 on 64² texels, the ray's part below
+    # the surface spans 1.6 texels: the first fetch's cone lands on the surface, and at budget
+    # 1 what is left of the ray (the crossing must lie in it) is within 2·budget, so the ray
+    # stops there, within budget of the hit (it took a second fetch before); at budget 0.5 it
+    # is not, and the landing's cell gives the exact hit
+    n, h, s = 64, 16384 / 65535, 0.1  # a 16-bit code: the map stores it exactly
+    field = rk.HeightField(np.full((n, n), h))
+    view = rk.view_vector(45.0, 30.0)
+    uv = (np.random.default_rng(5).random((512, 2)) * 4096).round() / 4096  # float32-exact
+    if backend == "cpu":
+        trace = rk.trace
+    else:
+        from reliefkit.render import gl
+
+        trace = gl.trace
+    truth = rk.trace("exact", field, uv, view, scale=s)
+    loose = trace("iterative_robust", field, uv, view, scale=s)
+    assert np.all(loose.fetches == 1) and loose.converged.all()
+    error = field.distance_texels(loose.uv, truth.uv)
+    assert error.max() <= 1.0 + 1e-3
+    assert error.mean() > 0.1  # not the exact hit: the rest is at most a budget off
+    tight = trace("iterative_robust", field, uv, view, scale=s, budget=0.5)
+    assert np.all(tight.fetches <= 2) and np.mean(tight.fetches == 2) > 0.5
+    assert np.mean(field.distance_texels(tight.uv, truth.uv) <= 1e-2) >= 0.99

@@ -153,10 +153,12 @@ def _root_in(lo, hi, c0, c1, c2):
 
 
 @_routine
-def _solve_cell(heights, wrap, ci, cj, t_lo, t_hi, p0u, p0v, vu, vv, vh, s, q, t_max):
-    """Largest root of f on ``[t_lo, t_hi]`` inside cell ``(ci, cj)``; ``(found, t)``.
+def _cell_poly(heights, wrap, ci, cj, t_hi, p0u, p0v, vu, vv, vh, s, q, t_max):
+    """The patch of cell ``(ci, cj)`` against the ray about ``t_hi``: ``(c0, c1, c2)``.
 
-    ``q`` is the ray's bend (0 on a flat surface): f is then taken against the bent ray height
+    ``f(t_hi + τ) = c0 + c1·τ + c2·τ²`` is the bilinear height of the cell's patch (extended
+    past the cell where τ leaves it) less the ray height, both in units of the scale. ``q`` is
+    the ray's bend (0 on a flat surface): f is then taken against the bent ray height
     ``t·V_h + q·(t_max − t)²``.
     """
     rows, cols = heights.shape
@@ -185,6 +187,16 @@ def _solve_cell(heights, wrap, ci, cj, t_lo, t_hi, p0u, p0v, vu, vv, vh, s, q, t
         c0 -= q * big_t * big_t
         c1 += 2.0 * q * big_t
         c2 -= q
+    return c0, c1, c2
+
+
+@_routine
+def _solve_cell(heights, wrap, ci, cj, t_lo, t_hi, p0u, p0v, vu, vv, vh, s, q, t_max):
+    """Largest root of f on ``[t_lo, t_hi]`` inside cell ``(ci, cj)``; ``(found, t)``.
+
+    f is :func:`_cell_poly`'s (``q`` the ray's bend).
+    """
+    c0, c1, c2 = _cell_poly(heights, wrap, ci, cj, t_hi, p0u, p0v, vu, vv, vh, s, q, t_max)
     if c0 >= 0.0:
         return True, t_hi
     lo = t_lo - t_hi

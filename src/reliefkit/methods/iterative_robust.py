@@ -15,7 +15,13 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
 
 1. **One fetch for rays that cross at most ``2·budget`` texels** from the top of the relief
    volume to the bottom: any point of such a ray is within ``budget`` of the hit, and Kaneko's
-   step from its middle, ``t = s·h/V_h``, gives the depth.
+   step from its middle, ``t = s·h/V_h``, gives the depth. **No more fetches once the rest of
+   the ray spans at most ``2·b`` texels**, ``b = min(budget, 1)`` (from the cone's boundary of 3
+   down to the bottom of the volume, where the crossing must lie): the answer is where the
+   tangent of the last fetch's patch (the quad in hand, at the cell's exit) meets the ray,
+   clamped to within ``b`` of both ends of the rest, so that it is never more than ``b`` off
+   (the middle of the rest where the tangent does not come down to the ray). A budget over a
+   texel spends the part over one on the cells of 6, so the two errors add up to the budget.
 2. **Start at the top** (``H = 1``), so the first crossing met is the one nearest the eye.
 3. **Cone-bounded steps.** No relief lies inside the cone below a fetched point, so the gain
    ``γ_c = c/(c·V_h + s·sin θ)`` moves the ray to the cone's boundary without touching the
@@ -115,7 +121,7 @@ from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
 from ..materials.sampling import bilinear_rg
 from ._silhouette import SILHOUETTES, plane_crossing, volume_exit
-from ._walk import _axis_step, _clamp_cell, _solve_cell
+from ._walk import _axis_step, _cell_poly, _clamp_cell, _solve_cell
 from .registry import Method, Param, register
 
 #: how far past a cell boundary (in texels along the ray) a point is taken to be in the next
@@ -218,6 +224,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         reach_h = 2.0 * budget / per_h  # the most a step goes past its cone: 2·budget texels
         floor_h = budget / per_h  # the shortest longer step, budget texels along the ray
         skip_t = max(budget - 1.0, 0.0) / per_t  # 6.: the cells a landing passes
+        rest_budget = min(budget, 1.0)  # 1.: the rest's share of the budget (6. spends the rest)
         # 2. the top of the relief volume
         t_b = t_max  # the point fetched next
         t_a = t_max  # the ray is free of crossings on [t_a, t_max] (the last cone's boundary)
@@ -302,6 +309,17 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             # the paper's update with the cone's gain, formula (5); where the cone's boundary
             # lies in the point's own cell, the cell's solve reaches further
             t_a = min(t_b - drop_c * t_max, t_free)
+            if bottom and (t_a - t_end) * per_t <= 2.0 * rest_budget:
+                # 1. again: the rest of the ray, where the crossing is, spans at most two texels
+                # (two budgets below one): no further fetch; where the tangent of the point's
+                # patch at the cell's exit meets the ray, kept within that share of the budget
+                # of both ends
+                f0, f1, _ = _cell_poly(heights, wrap, ci, cj, t_free, pu, pv, du, dv, a, s, q,
+                                       t_max)
+                t = t_free - f0 / f1 if f1 < 0.0 else 0.5 * (t_a + t_end)
+                t = min(max(t, t_a - rest_budget / per_t), t_end + rest_budget / per_t)
+                done = True
+                break
             # 4. the landing: the far side of the cell that holds the cone's boundary (6.: with
             # a budget over a texel, the point budget − 1 texels past it, the cells between
             # taken as empty); where that is the end of the volume, the patch there holds the
@@ -390,9 +408,10 @@ register(Method(
     params=(
         Param("budget", 1.0, "the accepted error in texels: a longer step goes at most "
               "2·budget texels past its cone and is taken where the cone step or the gap spans "
-              "2·budget texels, a crossing it brackets is returned to within that; over a "
-              "texel, each cone step's landing passes budget − 1 texels of cells taken as empty",
-              minimum=0.0),
+              "2·budget texels, a crossing it brackets is returned to within that; a rest of the "
+              "ray within 2·min(budget, 1) texels takes no fetch, answered within min(budget, "
+              "1); over a texel, each cone step's landing passes budget − 1 texels of cells "
+              "taken as empty", minimum=0.0),
         Param("overrelax", 1.3, "a longer step is this many cone steps, verified by the cone at "
               "the landing point", minimum=1.0, maximum=4.0),
         Param("max_steps", 256, "fetches at most (a cap on the lanes' tail)",

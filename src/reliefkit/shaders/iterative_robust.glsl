@@ -1,6 +1,9 @@
 // `iterative_robust`: the paper's update (formulas (4)–(5)) made safe and cheap, reliefkit's own
 // method (reliefkit.methods.iterative_robust, mirrored step for step):
 //  1. a ray that crosses at most 2·budget texels takes Kaneko's step from its middle (one fetch);
+//     once the rest of a ray (from the cone's boundary to the bottom) spans at most 2·min(budget,
+//     1) texels, it stops where the tangent of the last patch meets it, within min(budget, 1) of
+//     both ends (6. spends the part of a budget over a texel);
 //  2. otherwise it starts at the top of the relief volume (H = 1): the first crossing met is the
 //     visible one;
 //  3. every step is the paper's update P += γ·d·w, H += γ·d·V.z; the conservative cone read with
@@ -176,6 +179,10 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float reach_h = 2.0 * budget * h_texel;  // the most a step goes past its cone: 2·budget
     float floor_h = budget * h_texel;  // the shortest longer step: budget texels along the ray
     float skip_t = max(budget - 1.0, 0.0) * t_texel;  // 6.: the cells a landing passes
+    // 1.: the rest's share of the budget (6. spends the part over a texel), and the longest rest
+    // of a ray that needs no fetch
+    float rest_budget = min(budget, 1.0);
+    float rest_t = 2.0 * rest_budget * t_texel;
     float t_b = t_max;     // the point fetched next
     float t_a = t_max;     // the ray is free of crossings on [t_a, t_max]
     float t_exit = t_max;  // the landing after a cone step (4., 6.), and the way back (5.)
@@ -184,6 +191,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     bool longer = false;   // the landing is a longer step's (5.)
     bool creeping = false; // a longer step failed its check since the cone was last wide
     bool done = false;
+    bool rest = false;     // the hit is estimated on the rest of the ray (1.)
     bool secant = false;   // the hit is the secant point of the step (else a root of the patch)
     bool from_star = false;  // the root's piece starts at the patch's extremum (else at lo)
     bool to_star = false;    // ... and ends there (else at the point t_hi)
@@ -297,6 +305,17 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         // the paper's update with the cone's gain, formula (5); where the cone's boundary lies
         // in the point's own cell, the cell's solve reaches further
         t_a = min(t_b - drop_c * t_max, t_free);
+        // 1. again: the rest of the ray, where the crossing is, spans at most two texels (two
+        // budgets below one): no further fetch (the hit estimated after the loop)
+#ifdef RK_SILHOUETTES
+        rest = bottom && t_a - t_end <= rest_t;
+#else
+        rest = t_a <= rest_t;
+#endif
+        if (rest) {
+            done = true;
+            break;
+        }
         // 4. the landing: the far side of the cell that holds the cone's boundary (6.: with a
         // budget over a texel, the point budget − 1 texels past it, the cells between taken as
         // empty); where that is the end of the volume, the patch there holds the rest
@@ -325,7 +344,15 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         longer = t_long < t_exit && (wide || (near && !creeping));
         t_b = longer ? max(t_long, t_end) : t_exit;
     }
-    if (done) {
+    if (rest) {
+        // where the tangent of the last patch at its cell's exit (τ = lo) meets the ray, kept
+        // within the rest's share of the budget of both ends of the rest (its middle where the
+        // tangent does not come down to the ray)
+        float f1 = poly.y + 2.0 * poly.z * lo;
+        float f0 = rk_poly(poly.x, poly.y, poly.z, lo);
+        t = f1 < 0.0 ? t_hi + lo - f0 / f1 : 0.5 * (t_a + t_end);
+        t = min(max(t, t_a - rest_budget * t_texel), t_end + rest_budget * t_texel);
+    } else if (done) {
         if (secant) {
             t = clamp(t_b + (t_p - t_b) * d / (d + g_p), t_hi, t_a);
         } else if (poly.x >= 0.0) {
