@@ -84,21 +84,30 @@ def test_the_cells_a_step_lands_in_are_the_walks_cells(c, velocity, p0, wrap):
         assert own_exit < own_entry  # the ray is in the cell between the two, going down
 
 
+def _constant_case(n, h, theta, *, seed):
+    """An n² field of constant height ``h`` (a 16-bit code: the map stores it exactly), the view
+    at ``theta`` (azimuth 30°) and 512 float32-exact start points."""
+    field = rk.HeightField(np.full((n, n), h))
+    uv = (np.random.default_rng(seed).random((512, 2)) * 4096).round() / 4096
+    return field, rk.view_vector(theta, 30.0), uv
+
+
+def _tracer(backend):
+    if backend == "cpu":
+        return rk.trace
+    from reliefkit.render import gl
+
+    return gl.trace
+
+
 @pytest.mark.parametrize("backend", ["cpu", "gl"])
 def test_a_crossing_in_the_first_fetchs_cell_takes_that_fetch_alone(backend):
     # each fetch's quad is solved on past the point, to where the ray leaves the cell: on a
     # constant height just under the top, a ray that meets it in the cell of its entry point
     # stops at its first fetch (it took two before: the landing read the same quad again)
-    n, h, s = 64, 63569 / 65535, 0.1  # a 16-bit code: the map stores it exactly
-    field = rk.HeightField(np.full((n, n), h))
-    view = rk.view_vector(60.0, 30.0)
-    uv = (np.random.default_rng(3).random((512, 2)) * 4096).round() / 4096  # float32-exact
-    if backend == "cpu":
-        hits = rk.trace("iterative_robust", field, uv, view, scale=s)
-    else:
-        from reliefkit.render import gl
-
-        hits = gl.trace("iterative_robust", field, uv, view, scale=s)
+    n, h, s = 64, 63569 / 65535, 0.1
+    field, view, uv = _constant_case(n, h, 60.0, seed=3)
+    hits = _tracer(backend)("iterative_robust", field, uv, view, scale=s)
     t_hit = s * h / view[2]
     assert np.allclose(hits.t, t_hit, rtol=1e-4 if backend == "gl" else 1e-9)
     # the cells (along u and v) of the entry point and of the hit, and how near a boundary
@@ -120,16 +129,9 @@ def test_a_rest_of_the_ray_within_two_budgets_takes_no_more_fetches(backend):
     # 1 what is left of the ray (the crossing must lie in it) is within 2·budget, so the ray
     # stops there, within budget of the hit (it took a second fetch before); at budget 0.5 it
     # is not, and the landing's cell gives the exact hit
-    n, h, s = 64, 16384 / 65535, 0.1  # a 16-bit code: the map stores it exactly
-    field = rk.HeightField(np.full((n, n), h))
-    view = rk.view_vector(45.0, 30.0)
-    uv = (np.random.default_rng(5).random((512, 2)) * 4096).round() / 4096  # float32-exact
-    if backend == "cpu":
-        trace = rk.trace
-    else:
-        from reliefkit.render import gl
-
-        trace = gl.trace
+    field, view, uv = _constant_case(64, 16384 / 65535, 45.0, seed=5)
+    s = 0.1
+    trace = _tracer(backend)
     truth = rk.trace("exact", field, uv, view, scale=s)
     loose = trace("iterative_robust", field, uv, view, scale=s)
     assert np.all(loose.fetches == 1) and loose.converged.all()
