@@ -22,8 +22,9 @@ from .cost import PEER_COUNTS, Cost, WarpBench
 
 #: the counts a peer's front is measured at
 COUNTS: tuple[int, ...] = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256)
-#: the budgets (texels) the front of ``iterative_robust`` is measured at
-BUDGETS: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+#: the budgets (texels) the front of ``iterative_robust`` is measured at: powers of two, and
+#: between one and four texels, where a target of a texel is met or missed, steps of about √2
+BUDGETS: tuple[float, ...] = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 8.0)
 #: the parameter each method's front varies
 FRONT_PARAMS: dict[str, str] = {**PEER_COUNTS, "iterative_robust": "budget"}
 
