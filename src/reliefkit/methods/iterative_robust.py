@@ -45,9 +45,12 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    when ``c_n·(g_n + u) > u·r`` (``g_n`` the landing's gap, ``u`` the part not covered,
    ``r = s·tan θ``), as over-relaxed sphere tracing verifies its steps (Keinert et al. 2014);
    where that fails, the ray goes back to the cone step's landing (one fetch) and walks on from
-   there. A landing under the surface brackets the visible crossing within the step's
-   uncovered part (at most ``2·budget`` texels): the root of the landing's cell where the ray
-   enters that cell above the surface, else the secant point of the step.
+   there, keeping the failed landing's cell where its quad holds no root: a cone step of the
+   walk that reaches that cell goes on to its far side (at budgets up to a texel: where
+   landings pass cells, 6, a bracket past it would take its secant from a point further off).
+   A landing under the surface brackets the visible crossing within the step's uncovered part
+   (at most ``2·budget`` texels): the root of the landing's cell where the ray enters that cell
+   above the surface, else the secant point of the step.
 6. **A budget over a texel** moves the landing of 4 on by ``budget − 1`` texels, to the far
    side of the cell that holds the point that far past the cone's boundary: the cells it passes
    are taken as empty (a bump thinner than that may be missed, the error accepted), the
@@ -169,6 +172,23 @@ def _cell_entry(c, step, n, wrap, k, o):
     return (c + 1.5) * k - o
 
 
+@device
+def _cone_drop(c, gap, a, b, lift, ray_h):
+    """Rule 3's conservative cone step from a point ``gap`` above the surface: its drop in H.
+
+    ``c`` is the encoded cone read there, ``a = V_h``, ``b = s·sin θ``; ``lift`` the bend
+    (``Z(H) = H + lift·(1 − H)²``, 0 on the plane) and ``ray_h`` the point's H.
+    """
+    if lift < 0.0:
+        # concave: the bent ray falls faster, by slope·δ + |lift|·δ²; the drop at which it meets
+        # the cone, a quadratic's positive root (cancellation-free)
+        slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * c * a + b * (1.0 - c)
+        return 2.0 * c * gap * a / (slope + math.sqrt(
+            slope * slope - 4.0 * lift * gap * (c * a) * (c * a)))
+    # flat or convex: the bent ray lies above the straight one, the flat step holds
+    return c * gap * a / (c * a + b * (1.0 - c))
+
+
 @kernel
 def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             overrelax, bend, silhouettes, t_out, fetches, iterations, converged, hit):
@@ -234,6 +254,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         longer = False  # the landing is a longer step's (5.)
         creeping = False  # a longer step failed its check since the cone was last wide
         n_fetch = 0
+        kept_lo = math.inf  # the cell [kept_lo, kept_hi] of a landing whose check failed, free
+        kept_hi = -math.inf  # of crossings (5.)
         t = t_max
         done = False
         missed = False
@@ -252,21 +274,20 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                 d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
             t = t_b
             covered = longer and d < 0.0
+            failed = False
+            u = 0.0
+            rise = 1.0
             if covered:
                 # 5. above the surface after a longer step: covered back to t_a by the landing
                 # point's cone, c·(g_n + u·rise) > u·r (× (1 − g)), or back to the cone step's
                 # landing
                 u = (t_a - t_b) / t_max
-                rise = 1.0
                 if silhouettes:
                     # the bent ray's rise over the part, per unit of H, bounded below by a line
                     # (its tangent where convex, its chord where concave)
                     rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u
-                if not c * (u * rise - d) > u * r * (1.0 - c):
-                    t_b = t_exit
-                    longer = False
-                    creeping = True
-                    continue
+                failed = not c * (u * rise - d) > u * r * (1.0 - c)
+                covered = not failed
             # 4. the landing's cell, exactly, on to where the ray leaves it: from the point where
             # its cone covered the step behind it (5.), else from t_a where the cell holds it,
             # else (after a longer step that landed under the surface, or a landing that passed
@@ -282,6 +303,19 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                              _cell_exit(ci, sy, rows, wrap, ky, oy)), t_end)
             found, t_root = _solve_cell(heights, wrap, ci, cj, t_free, t_hi, pu, pv, du, dv, a,
                                         s, q, t_max)
+            if failed:
+                # 5. the check failed: the ray goes back to the cone step's landing; the
+                # landing's cell, where its quad holds no root, is kept, and a cone step of the
+                # walk that reaches it goes on to its far side (3.; not where landings pass
+                # cells, 6.: a bracket past it would take its secant from a point further off,
+                # measured to cost accuracy)
+                if not found and skip_t == 0.0:
+                    kept_lo = t_free
+                    kept_hi = t_hi
+                t_b = t_exit
+                longer = False
+                creeping = True
+                continue
             if found:
                 if t_hi < t_a and t_root >= t_hi and not covered:
                     # under already where the ray enters the cell: the crossing lies in the
@@ -294,21 +328,14 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                 missed = True  # where the ray leaves the volume through its top
                 break
             gap = -d
-            # 3. the conservative cone step (its drop in H)
-            if lift < 0.0:
-                # concave: the bent ray falls faster, by slope·δ + |lift|·δ²; the drop at which
-                # it meets the cone, a quadratic's positive root (cancellation-free)
-                slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * c * a + b * (1.0 - c)
-                drop_c = 2.0 * c * gap * a / (slope + math.sqrt(
-                    slope * slope - 4.0 * lift * gap * (c * a) * (c * a)))
-            else:
-                # flat or convex: the bent ray lies above the straight one, the flat step holds
-                drop_c = c * gap * a / (c * a + b * (1.0 - c))
+            drop_c = _cone_drop(c, gap, a, b, lift, ray_h)  # 3. the conservative cone step
             t_p = t_b
             g_p = gap
             # the paper's update with the cone's gain, formula (5); where the cone's boundary
             # lies in the point's own cell, the cell's solve reaches further
             t_a = min(t_b - drop_c * t_max, t_free)
+            if kept_lo < t_a <= kept_hi:
+                t_a = kept_lo  # 5.: the cell a failed check's landing freed
             if bottom and (t_a - t_end) * per_t <= 2.0 * rest_budget:
                 # 1. again: the rest of the ray, where the crossing is, spans at most two texels
                 # (two budgets below one): no further fetch; where the tangent of the point's

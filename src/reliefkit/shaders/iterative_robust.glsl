@@ -19,7 +19,8 @@
 //     check has failed since the cone was last that wide, a step that would leave the cell is
 //     `overrelax` cone steps instead (at most 2·budget texels past the cone, at least budget),
 //     verified by the landing's cone (c_n·(g_n + u) > u·r) or taken back to the cone step's
-//     landing (4., 6.); landing under the surface, the crossing is the root of the landing's
+//     landing (4., 6.), keeping the failed landing's cell where no root lies in it for the walk
+//     to jump (at budgets up to a texel); landing under the surface, the crossing is the root of the landing's
 //     cell where the ray enters it above the surface, else the secant point of the step;
 //  6. with a budget over a texel, the landing of 4 moves on by budget − 1 texels (to the far side
 //     of the cell that holds that point), the cells it passes taken as empty; a longer step is
@@ -190,6 +191,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float g_p = 0.0;
     bool longer = false;   // the landing is a longer step's (5.)
     bool creeping = false; // a longer step failed its check since the cone was last wide
+    float kept_lo = 3.0e38;   // the cell [kept_lo, kept_hi] of a landing whose check failed,
+    float kept_hi = -3.0e38;  // free of crossings (5.)
     bool done = false;
     bool rest = false;     // the hit is estimated on the rest of the ray (1.)
     bool secant = false;   // the hit is the secant point of the step (else a root of the patch)
@@ -222,21 +225,18 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #endif
         t = t_b;
         bool covered = longer && d < 0.0;
+        bool failed = false;
         if (covered) {
             // 5. above the surface after a longer step: covered back to t_a by the landing's
-            // cone, or back to the cone step's landing
+            // cone, or the check failed (back to the cone step's landing, below)
             float u = (t_a - t_b) * inv_t_max;
 #ifdef RK_SILHOUETTES
             float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u;
 #else
             float rise = 1.0;
 #endif
-            if (!(c * (u * rise - d) > u * r * (1.0 - c))) {
-                t_b = t_exit;
-                longer = false;
-                creeping = true;
-                continue;
-            }
+            failed = !(c * (u * rise - d) > u * r * (1.0 - c));
+            covered = !failed;
         }
         // 4. the landing's cell, exactly, on to where the ray leaves it (the quad is in hand, so
         // the part ahead of the point is solved too): from the point where its cone covered the
@@ -271,7 +271,20 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         bool top = (2.0 * c0 * w - c1 * c1) * w >= 0.0;
         bool upper = c0 < 0.0 && inside && top;
         bool lower = c0 < 0.0 && !upper && rk_poly(c0, c1, c2, lo) >= 0.0;
-        if (c0 >= 0.0 || upper || lower) {
+        bool found = c0 >= 0.0 || upper || lower;
+        if (failed) {
+            // 5. the check failed: back to the cone step's landing; the landing's cell, where no
+            // root lies in it, is kept, for a cone step of the walk that reaches it to go on to
+            // its far side (not where landings pass cells, 6.)
+            bool keep = !found && skip_t == 0.0;
+            kept_lo = keep ? t_free : kept_lo;
+            kept_hi = keep ? t_hi : kept_hi;
+            t_b = t_exit;
+            longer = false;
+            creeping = true;
+            continue;
+        }
+        if (found) {
             // the hit, solved after the loop: the piece's root, or where the ray is under
             // already at a cell entry below t_a (the crossing then lies in the step's uncovered
             // part, at most 2·budget texels) the secant point of the step
@@ -305,6 +318,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         // the paper's update with the cone's gain, formula (5); where the cone's boundary lies
         // in the point's own cell, the cell's solve reaches further
         t_a = min(t_b - drop_c * t_max, t_free);
+        t_a = (kept_lo < t_a && t_a <= kept_hi) ? kept_lo : t_a;  // 5.: a failed check's cell
         // 1. again: the rest of the ray, where the crossing is, spans at most two texels (two
         // budgets below one): no further fetch (the hit estimated after the loop)
 #ifdef RK_SILHOUETTES
