@@ -143,16 +143,17 @@ def test_a_rest_of_the_ray_within_two_budgets_takes_no_more_fetches(backend):
     assert np.mean(field.distance_texels(tight.uv, truth.uv) <= 1e-2) >= 0.99
 
 
-def test_a_failed_checks_landing_keeps_its_cell():
+def test_a_failed_checks_landing_keeps_what_it_frees_ahead():
     # on hex at 85°, s = 0.05 (256², 2 patches of 32² rays), a longer step's check fails about
-    # once a ray: its landing's cell, solved with no root in it, is kept, and the walk back
-    # goes on past it (measured: 4.32 mean and 5.44 block-max fetches; 4.52 and 5.86 when the
-    # walk fetched its way through it again), never past the visible crossing
+    # once a ray: its landing's cone step and its cell (solved, no root in it) are kept, and
+    # the walk back goes on past them (measured: 4.27 mean and 5.36 block-max fetches; 4.52
+    # and 5.86 when the walk fetched its way through them again), never past the visible
+    # crossing
     field = rk.materials.builtin("hex", size=256).height
     bench = WarpBench(field, patches=2, side=32)
     own = bench.measure("iterative_robust", 85.0, 0.05)
     assert own.share_over == 0.0
-    assert own.fetches_mean < 4.42 and own.fetches_block_max < 5.65
+    assert own.fetches_mean < 4.4 and own.fetches_block_max < 5.6
     view = rk.view_vector(85.0, bench.phi)
     hits = rk.trace("iterative_robust", field, bench.uv, view, scale=0.05)
     truth = rk.trace("exact", field, bench.uv, view, scale=0.05)

@@ -45,9 +45,10 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    when ``c_n·(g_n + u) > u·r`` (``g_n`` the landing's gap, ``u`` the part not covered,
    ``r = s·tan θ``), as over-relaxed sphere tracing verifies its steps (Keinert et al. 2014);
    where that fails, the ray goes back to the cone step's landing (one fetch) and walks on from
-   there, keeping the failed landing's cell where its quad holds no root: a cone step of the
-   walk that reaches that cell goes on to its far side (at budgets up to a texel: where
-   landings pass cells, 6, a bracket past it would take its secant from a point further off).
+   there, keeping what the failed landing freed ahead of it: its own cone step, and its cell
+   where the quad holds no root; a cone step of the walk that reaches that stretch goes on to
+   its far end (at budgets up to a texel: where landings pass cells, 6, a bracket past it would
+   take its secant from a point further off).
    A landing under the surface brackets the visible crossing within the step's uncovered part
    (at most ``2·budget`` texels): the root of the landing's cell where the ray enters that cell
    above the surface, else the secant point of the step.
@@ -254,8 +255,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         longer = False  # the landing is a longer step's (5.)
         creeping = False  # a longer step failed its check since the cone was last wide
         n_fetch = 0
-        kept_lo = math.inf  # the cell [kept_lo, kept_hi] of a landing whose check failed, free
-        kept_hi = -math.inf  # of crossings (5.)
+        kept_lo = math.inf  # a stretch [kept_lo, kept_hi] free of crossings that a landing
+        kept_hi = -math.inf  # whose check failed freed (5.)
         t = t_max
         done = False
         missed = False
@@ -304,14 +305,17 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             found, t_root = _solve_cell(heights, wrap, ci, cj, t_free, t_hi, pu, pv, du, dv, a,
                                         s, q, t_max)
             if failed:
-                # 5. the check failed: the ray goes back to the cone step's landing; the
-                # landing's cell, where its quad holds no root, is kept, and a cone step of the
-                # walk that reaches it goes on to its far side (3.; not where landings pass
-                # cells, 6.: a bracket past it would take its secant from a point further off,
-                # measured to cost accuracy)
-                if not found and skip_t == 0.0:
-                    kept_lo = t_free
-                    kept_hi = t_hi
+                # 5. the check failed: the ray goes back to the cone step's landing; what the
+                # landing frees ahead of it is kept (its cone step, and its cell where its quad
+                # holds no root), and a cone step of the walk that reaches it goes on to its far
+                # end (3.; not where landings pass cells, 6.: a bracket past it would take its
+                # secant from a point further off, measured to cost accuracy)
+                if skip_t == 0.0:
+                    kept_lo = t_b - _cone_drop(c, -d, a, b, lift, ray_h) * t_max
+                    kept_hi = t_b
+                    if not found:
+                        kept_lo = min(kept_lo, t_free)
+                        kept_hi = t_hi
                 t_b = t_exit
                 longer = False
                 creeping = True
@@ -335,7 +339,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             # lies in the point's own cell, the cell's solve reaches further
             t_a = min(t_b - drop_c * t_max, t_free)
             if kept_lo < t_a <= kept_hi:
-                t_a = kept_lo  # 5.: the cell a failed check's landing freed
+                t_a = kept_lo  # 5.: the stretch a failed check's landing freed
             if bottom and (t_a - t_end) * per_t <= 2.0 * rest_budget:
                 # 1. again: the rest of the ray, where the crossing is, spans at most two texels
                 # (two budgets below one): no further fetch; where the tangent of the point's

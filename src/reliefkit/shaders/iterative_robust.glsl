@@ -19,8 +19,8 @@
 //     check has failed since the cone was last that wide, a step that would leave the cell is
 //     `overrelax` cone steps instead (at most 2·budget texels past the cone, at least budget),
 //     verified by the landing's cone (c_n·(g_n + u) > u·r) or taken back to the cone step's
-//     landing (4., 6.), keeping the failed landing's cell where no root lies in it for the walk
-//     to jump (at budgets up to a texel); landing under the surface, the crossing is the root of the landing's
+//     landing (4., 6.), keeping what the failed landing frees ahead of it (its cone step, its
+//     cell where no root lies in it) for the walk to jump (at budgets up to a texel); landing under the surface, the crossing is the root of the landing's
 //     cell where the ray enters it above the surface, else the secant point of the step;
 //  6. with a budget over a texel, the landing of 4 moves on by budget − 1 texels (to the far side
 //     of the cell that holds that point), the cells it passes taken as empty; a longer step is
@@ -191,8 +191,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float g_p = 0.0;
     bool longer = false;   // the landing is a longer step's (5.)
     bool creeping = false; // a longer step failed its check since the cone was last wide
-    float kept_lo = 3.0e38;   // the cell [kept_lo, kept_hi] of a landing whose check failed,
-    float kept_hi = -3.0e38;  // free of crossings (5.)
+    float kept_lo = 3.0e38;   // a stretch [kept_lo, kept_hi] free of crossings that a landing
+    float kept_hi = -3.0e38;  // whose check failed freed (5.)
     bool done = false;
     bool rest = false;     // the hit is estimated on the rest of the ray (1.)
     bool secant = false;   // the hit is the secant point of the step (else a root of the patch)
@@ -224,6 +224,19 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         d = h - ray_h;
 #endif
         t = t_b;
+        float gap = -d;
+        float drop_c;  // 3. the conservative cone step (its drop in H)
+#ifdef RK_SILHOUETTES
+        if (lift < 0.0) {
+            float slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * c * a + b * (1.0 - c);
+            drop_c = 2.0 * c * gap * a
+                     / (slope + sqrt(slope * slope - 4.0 * lift * gap * (c * a) * (c * a)));
+        } else {
+            drop_c = c * gap * a / (c * a + b * (1.0 - c));
+        }
+#else
+        drop_c = c * gap * a / (c * a + b * (1.0 - c));
+#endif
         bool covered = longer && d < 0.0;
         bool failed = false;
         if (covered) {
@@ -273,12 +286,13 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         bool lower = c0 < 0.0 && !upper && rk_poly(c0, c1, c2, lo) >= 0.0;
         bool found = c0 >= 0.0 || upper || lower;
         if (failed) {
-            // 5. the check failed: back to the cone step's landing; the landing's cell, where no
-            // root lies in it, is kept, for a cone step of the walk that reaches it to go on to
-            // its far side (not where landings pass cells, 6.)
-            bool keep = !found && skip_t == 0.0;
-            kept_lo = keep ? t_free : kept_lo;
-            kept_hi = keep ? t_hi : kept_hi;
+            // 5. the check failed: back to the cone step's landing; what the landing frees ahead
+            // of it (its cone step, its cell where no root lies in it) is kept, for a cone step
+            // of the walk that reaches it to go on to its far end (not where landings pass
+            // cells, 6.)
+            bool keep = skip_t == 0.0;
+            kept_lo = keep ? min(t_b - drop_c * t_max, found ? t_b : t_free) : kept_lo;
+            kept_hi = keep ? (found ? t_b : t_hi) : kept_hi;
             t_b = t_exit;
             longer = false;
             creeping = true;
@@ -300,25 +314,12 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             break;
         }
 #endif
-        float gap = -d;
-        float drop_c;  // 3. the conservative cone step (its drop in H)
-#ifdef RK_SILHOUETTES
-        if (lift < 0.0) {
-            float slope = (1.0 - 2.0 * lift * (1.0 - ray_h)) * c * a + b * (1.0 - c);
-            drop_c = 2.0 * c * gap * a
-                     / (slope + sqrt(slope * slope - 4.0 * lift * gap * (c * a) * (c * a)));
-        } else {
-            drop_c = c * gap * a / (c * a + b * (1.0 - c));
-        }
-#else
-        drop_c = c * gap * a / (c * a + b * (1.0 - c));
-#endif
         t_p = t_b;
         g_p = gap;
         // the paper's update with the cone's gain, formula (5); where the cone's boundary lies
         // in the point's own cell, the cell's solve reaches further
         t_a = min(t_b - drop_c * t_max, t_free);
-        t_a = (kept_lo < t_a && t_a <= kept_hi) ? kept_lo : t_a;  // 5.: a failed check's cell
+        t_a = (kept_lo < t_a && t_a <= kept_hi) ? kept_lo : t_a;  // 5.: a failed check's stretch
         // 1. again: the rest of the ray, where the crossing is, spans at most two texels (two
         // budgets below one): no further fetch (the hit estimated after the loop)
 #ifdef RK_SILHOUETTES
