@@ -276,13 +276,12 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             t = t_b
             covered = longer and d < 0.0
             failed = False
-            u = 0.0
-            rise = 1.0
             if covered:
                 # 5. above the surface after a longer step: covered back to t_a by the landing
                 # point's cone, c·(g_n + u·rise) > u·r (× (1 − g)), or back to the cone step's
                 # landing
                 u = (t_a - t_b) / t_max
+                rise = 1.0
                 if silhouettes:
                     # the bent ray's rise over the part, per unit of H, bounded below by a line
                     # (its tangent where convex, its chord where concave)

@@ -20,8 +20,9 @@
 //     `overrelax` cone steps instead (at most 2·budget texels past the cone, at least budget),
 //     verified by the landing's cone (c_n·(g_n + u) > u·r) or taken back to the cone step's
 //     landing (4., 6.), keeping what the failed landing frees ahead of it (its cone step, its
-//     cell where no root lies in it) for the walk to jump (at budgets up to a texel); landing under the surface, the crossing is the root of the landing's
-//     cell where the ray enters it above the surface, else the secant point of the step;
+//     cell where no root lies in it) for the walk to jump (at budgets up to a texel); landing
+//     under the surface, the crossing is the root of the landing's cell where the ray enters it
+//     above the surface, else the secant point of the step;
 //  6. with a budget over a texel, the landing of 4 moves on by budget − 1 texels (to the far side
 //     of the cell that holds that point), the cells it passes taken as empty; a longer step is
 //     taken only past it, and a failed one goes back to it.
