@@ -13,6 +13,7 @@ from scipy import ndimage
 import reliefkit as rk
 from reliefkit.materials import conemap
 from reliefkit.materials.maps import quantize
+from reliefkit.methods import iterative_robust
 
 
 def smooth_field(shape, sigma, seed, addressing="wrap"):
@@ -42,10 +43,11 @@ def test_builder_is_never_wider_than_brute_force(maps, name, kind):
     fast, brute = maps[name, kind]
     assert fast.shape == brute.shape and fast.dtype == np.float32
     assert np.all(fast <= brute * (1 + 1e-6) + 1e-9)
-    # and not much narrower: a ring's texels are taken at its inner radius, at most half their
-    # distance (measured medians of fast/brute: 0.56 on the smooth field's relaxed cones, 0.69 on
-    # its conservative ones, 0.78-1.0 on the others)
-    ratio = fast / brute
+    # and not much narrower: a ring's texels are taken at its inner radius (measured medians of
+    # fast/brute: 0.78 on the smooth field's relaxed cones, 0.94 on its conservative ones,
+    # 0.91-1.0 on the others)
+    with np.errstate(invalid="ignore"):  # inf / inf where nothing rises above a texel
+        ratio = fast / brute
     assert np.median(ratio[np.isfinite(ratio)]) > 0.5
 
 
@@ -61,18 +63,20 @@ def test_conservative_closed_form():
     dj = (j - 9 + size // 2) % size - size // 2
     raw = np.hypot(di, dj) / size
     raw[5, 9] = np.inf  # nothing rises above the peak
-    expected = ndimage.minimum_filter(raw, size=3, mode="wrap")
+    expected = raw * conemap.TEXEL_MARGIN  # each texel's own cone, narrowed by the margin
     assert np.allclose(conemap.cone_map_brute(field), expected, rtol=1e-6)
-    # exact where the rule is applied pair by pair (the 3x3 minimum reaches one texel further),
-    # never wider beyond, where rings are bounded at their inner radius
+    # exact where the rule is applied pair by pair and the first ring's bound (NEAR_RADIUS + 1
+    # texels) is no nearer than the peak, never wider beyond, where rings are bounded at their
+    # inner radius
     near = np.maximum(np.abs(di), np.abs(dj)) <= conemap.NEAR_RADIUS - 1
     assert np.allclose(cones[near], expected[near], rtol=1e-6)
     assert np.all(cones <= expected * (1 + 1e-6))
-    # a texel at Chebyshev distance 6 has neighbours at 5, in the ring (4, 5]: taken at 5 texels
+    # a texel at Chebyshev distance 6 sees the peak in the ring (5, 6]: taken at 6 texels
     # (with doubling rings, (3, 7] at 4)
     assert conemap.ring_widths(size)[:6] == [0, 1, 3, 4, 5, 6]
     far = np.maximum(np.abs(di), np.abs(dj)) == 6
-    assert np.allclose(cones[far], np.minimum(expected[far], 5 / size), rtol=1e-6)
+    assert np.allclose(cones[far], np.minimum(expected[far], 6 / size * conemap.TEXEL_MARGIN),
+                       rtol=1e-6)
 
 
 def test_ring_widths_cover_the_map_in_steps_three_copies_reach():
@@ -87,26 +91,59 @@ def test_ring_widths_cover_the_map_in_steps_three_copies_reach():
 
 def test_the_rings_keep_cones_close_to_the_rule():
     # a ring's texels are taken at its inner distance; with half-widths growing by 1.25 the
-    # built cone stays close to the brute-force one (measured on `sine` at 64²: 0.998 of it in
-    # the mean, 0.93 at least; with doubling rings, 0.70 in the mean on 128²)
+    # built cone stays close to the brute-force one (measured on `sine` at 64²: 0.987 of it in
+    # the mean, 0.81 at least; with doubling rings, 0.70 in the mean on 128²)
     field = rk.materials.builtin("sine", size=64).height
     built = conemap.build_cone_map(field)
     brute = conemap.cone_map_brute(field)
     finite = np.isfinite(brute) & (brute > 0)
     ratio = built[finite] / brute[finite]
     assert ratio.max() <= 1.0 + 1e-6
-    assert ratio.mean() >= 0.98 and ratio.min() >= 0.9
+    assert ratio.mean() >= 0.98 and ratio.min() >= 0.75
 
 
 def test_relaxed_cones_are_wider_than_conservative(maps):
     conservative, _ = maps["smooth", "conservative"]
     relaxed, _ = maps["smooth", "relaxed"]
-    capped = np.minimum(conservative, conemap.RELAXED_MAX_RATIO)
+    # the rule's cones, as the relaxed map keeps them (each texel's 3×3 minimum, no margin)
+    rule = ndimage.minimum_filter(conservative / conemap.TEXEL_MARGIN, size=3, mode="wrap")
+    capped = np.minimum(rule, conemap.RELAXED_MAX_RATIO)
     assert np.all(relaxed >= capped * (1 - 1e-6))
     assert relaxed.mean() > 1.03 * capped.mean()  # measured: 1.05x (the far rings bound both alike)
 
 
-def _march(field, cones, rays, seed, scale_factor=1.0):
+def _corner_steps(field, cones, p, direction, ratio, z):
+    """The conservative map read as ``iterative_robust`` reads it: the drop in H of the step in
+    the narrowest cone of the point's cell (apex at the bilinear surface), or, where longer, in
+    the own cone of the cell's corner the ray heads for (off a clamped field: none)."""
+    rows, cols = field.shape
+    ci = np.floor(p[:, 1] * rows - 0.5).astype(int)
+    cj = np.floor(p[:, 0] * cols - 0.5).astype(int)
+
+    def texel(i, j):
+        if field.wrap:
+            return i % rows, j % cols
+        return np.clip(i, 0, rows - 1), np.clip(j, 0, cols - 1)
+
+    finite = np.where(np.isinf(cones), 1e6, cones).astype(np.float64)
+    narrowest = np.min([finite[texel(ci + a, cj + b)] for a in (0, 1) for b in (0, 1)], axis=0)
+    h = field.sample(p)
+    drop = narrowest * (z - h) / (narrowest + ratio)
+    ki = (direction[:, 1] > 0).astype(int)
+    kj = (direction[:, 0] > 0).astype(int)
+    i, j = texel(ci + ki, cj + kj)
+    on_field = (i == ci + ki) & (j == cj + kj) | field.wrap
+    own = finite[i, j]
+    for k in np.flatnonzero(on_field):
+        corner = iterative_robust._corner_drop(
+            own[k] / (1.0 + own[k]), z[k] - field.heights[i[k], j[k]],
+            p[k, 0] - (cj[k] + kj[k] + 0.5) / cols, p[k, 1] - (ci[k] + ki[k] + 0.5) / rows,
+            -direction[k, 0] * ratio[k], -direction[k, 1] * ratio[k], ratio[k])
+        drop[k] = max(drop[k], corner)
+    return drop
+
+
+def _march(field, cones, kind, rays, seed, scale_factor=1.0):
     """Random cone steps on the bilinear field: (steps that touch the solid, that leave it)."""
     rng = np.random.default_rng(seed)
     p = rng.random((rays, 2))
@@ -114,14 +151,18 @@ def _march(field, cones, rays, seed, scale_factor=1.0):
     direction = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
     s = rng.choice([0.02, 0.05, 0.1, 0.2], rays)
     ratio = s * np.tan(np.arccos(rng.uniform(0.03, 1.0, rays)))
-    # the cone read bilinearly, as the runtime reads it (here from the float map)
-    c = ndimage.map_coordinates(np.where(np.isinf(cones), 1e6, cones).astype(np.float64),
-                                [p[:, 1] * field.shape[0] - 0.5, p[:, 0] * field.shape[1] - 0.5],
-                                order=1, mode="grid-wrap" if field.wrap else "nearest")
-    c = np.minimum(c * scale_factor, 1e6)
+    cones = np.minimum(cones * scale_factor, 1e6)
     h = field.sample(p)
     z = h + rng.random(rays) * (1.0 - h)
-    drop = c * (z - h) / (c + ratio)
+    if kind == "conservative":
+        drop = _corner_steps(field, cones, p, direction, ratio, z)
+    else:
+        # the relaxed map read bilinearly, as the `cone` peer reads it (here from the float map)
+        c = ndimage.map_coordinates(cones.astype(np.float64),
+                                    [p[:, 1] * field.shape[0] - 0.5,
+                                     p[:, 0] * field.shape[1] - 0.5],
+                                    order=1, mode="grid-wrap" if field.wrap else "nearest")
+        drop = c * (z - h) / (c + ratio)
     w = np.linspace(0.0, 1.0, 1500)[None, :] * drop[:, None]
     points = p[:, None, :] + direction[:, None, :] * (ratio[:, None, None] * w[..., None])
     gap = (z[:, None] - w) - field.sample(points)  # > 0 in the air
@@ -135,19 +176,22 @@ def _march(field, cones, rays, seed, scale_factor=1.0):
 @pytest.mark.parametrize("name", ["smooth", "rough", "clamped"])
 def test_a_conservative_step_never_passes_through_the_solid(fields, maps, name):
     cones, _ = maps[name, "conservative"]
-    touched, passed = _march(fields[name], cones, 3000, 0)
+    touched, passed = _march(fields[name], cones, "conservative", 3000, 0)
     # the rule holds on texels; between them the bilinear surface may reach a sliver into a
-    # cone, so a step rarely grazes the solid (measured: 0-5 of 3000 steps) and never leaves it
-    assert passed == 0 and touched <= 9
+    # cone, so a step rarely grazes the solid (measured: 6-11 of 3000 steps, read as
+    # iterative_robust reads the map) and never leaves it
+    assert passed == 0 and touched <= 15
+    # the margin is what keeps it rare: the rule's own cones graze on 35-51 steps
+    assert _march(fields[name], cones / conemap.TEXEL_MARGIN, "conservative", 3000, 0)[0] > 25
     # the check can fail: cones three times as wide enter the solid on many steps
-    assert _march(fields[name], cones, 3000, 0, scale_factor=3.0)[0] > 30
+    assert _march(fields[name], cones, "conservative", 3000, 0, scale_factor=3.0)[0] > 30
 
 
 @pytest.mark.parametrize("name", ["smooth", "rough", "clamped"])
 def test_a_relaxed_step_never_passes_two_crossings(fields, maps, name):
     cones, _ = maps[name, "relaxed"]
-    assert _march(fields[name], cones, 3000, 1)[1] == 0
-    assert _march(fields[name], np.minimum(3 * cones, 3.0), 3000, 1)[1] > 0
+    assert _march(fields[name], cones, "relaxed", 3000, 1)[1] == 0
+    assert _march(fields[name], np.minimum(3 * cones, 3.0), "relaxed", 3000, 1)[1] > 0
 
 
 @settings(max_examples=15, deadline=None)

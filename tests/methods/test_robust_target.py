@@ -22,6 +22,42 @@ def bench():
     return WarpBench(field, patches=2, side=32)
 
 
+@pytest.mark.parametrize(("scale", "mean", "block_max"), [(0.05, 17.0, 30.0), (0.1, 20.0, 37.0)])
+def test_steps_in_the_cone_of_the_corner_ahead_cost_less_at_grazing(bench, scale, mean,
+                                                                     block_max):
+    # where cones span a texel or two, the own cone of the cell's corner the ray heads for
+    # carries a step up to a texel further than the point's (measured at 85°: 14.7 mean and
+    # 25.8 block-max fetches at s = 0.05, 17.1 and 31.6 at s = 0.1; 23.2 and 38.7, 28.2 and
+    # 49.4 with the point's cone alone, read bilinearly from each texel's 3×3 minimum)
+    own = bench.measure("iterative_robust", 85.0, scale)
+    assert own.fetches_mean < mean and own.fetches_block_max < block_max
+    assert own.share_over <= 0.001
+
+
+@settings(max_examples=200, deadline=None)
+@given(g=st.floats(0.001, 0.999), gap=st.floats(1e-3, 1.0), wu=st.floats(-0.01, 0.01),
+       wv=st.floats(-0.01, 0.01), phi=st.floats(0.0, 2 * np.pi), r=st.floats(1e-3, 2.0))
+def test_the_corner_step_ends_where_the_ray_leaves_the_corners_cone(g, gap, wu, wv, phi, r):
+    # the ray from the point (offset w from the corner, gap above it) goes down at r uv per unit
+    # of H; the step's drop is where it leaves the corner's cone, inside all the way before;
+    # none where the point is not inside
+    from reliefkit.methods.iterative_robust import _corner_drop
+
+    c = g / (1.0 - g)
+    m = r * np.array([np.cos(phi), np.sin(phi)])
+    w = np.array([wu, wv])
+    drop = _corner_drop(g, gap, wu, wv, m[0], m[1], r)
+    if np.hypot(wu, wv) >= c * gap:
+        assert drop == 0.0
+        return
+    assert 0.0 < drop <= gap * (1 + 1e-9)
+    deltas = np.linspace(0.0, drop, 50)[:-1]
+    inside = np.linalg.norm(w[None, :] - deltas[:, None] * m[None, :], axis=1)
+    assert np.all(inside <= c * (gap - deltas) * (1 + 1e-9))
+    on = np.linalg.norm(w - drop * m)
+    assert on == pytest.approx(c * (gap - drop), rel=1e-6, abs=1e-12)
+
+
 @pytest.mark.parametrize("scale", [0.05, 0.1])
 def test_accuracy_at_grazing_on_a_photograph(bench, scale):
     own = bench.measure("iterative_robust", 85.0, scale)
@@ -34,7 +70,7 @@ def test_accuracy_at_grazing_on_a_photograph(bench, scale):
 
 def test_the_budget_trades_accuracy_for_cost():
     # on a smooth map, where a longer shortest step passes little (measured at 60°, s = 0.05:
-    # 9.1 block-max fetches and no ray over 1 texel at budget 0.5; 6.3 and 0.4 % at budget 4)
+    # 5.1 block-max fetches and no ray over 1 texel at budget 0.5; 3.2 and 1.9 % at budget 4)
     bench = WarpBench(rk.materials.builtin("fbm", size=256).height, patches=2, side=32)
     tight = bench.measure("iterative_robust", 60.0, 0.05, budget=0.5)
     loose = bench.measure("iterative_robust", 60.0, 0.05, budget=4.0)
@@ -147,8 +183,8 @@ def test_a_failed_checks_landing_keeps_what_it_frees_ahead():
     # on hex at 85°, s = 0.05 (256², 2 patches of 32² rays), a longer step's check fails about
     # once a ray: its landing's cone step and its cell (solved, no root in it) are kept, and
     # the walk back goes on past them (measured: 4.27 mean and 5.36 block-max fetches; 4.52
-    # and 5.86 when the walk fetched its way through them again), never past the visible
-    # crossing
+    # and 5.86 when the walk fetched its way through them again; 3.39 and 4.56 since steps go
+    # on in the cone of the corner ahead), never past the visible crossing
     field = rk.materials.builtin("hex", size=256).height
     bench = WarpBench(field, patches=2, side=32)
     own = bench.measure("iterative_robust", 85.0, 0.05)

@@ -32,12 +32,17 @@ force). A ring's texels are all taken at its inner distance, so the half-widths 
 Chebyshev distance) than it is, where doubling took it up to 2× nearer. The work is
 O(N² log N): 36 passes of each axis over the texels at 4096².
 
-The runtime reads cones bilinearly at points between texel centres, where the apex is the
-interpolated surface. So the stored cone of a texel is the minimum over its 3×3 neighbourhood:
-the cone read anywhere in a texel cell is then no wider than the rule's cone at any corner of
-the cell. The rule itself is applied to texels; between them the bilinear surface can reach a
-sliver into a conservative cone, so a step rarely grazes the solid (0–5 of 3000 random steps on
-the test fields), and never passes through it (the tests check both).
+Between texel centres the runtime's apex is the interpolated surface. ``iterative_robust``
+reads the **conservative** map a texel quad at a time: the point's cone is the narrowest of the
+quad's four (no wider than the rule's cone at any corner of the cell), and a step may also go to
+where the ray leaves the own cone of the corner it heads for, so each texel keeps its own cone.
+The ``cone`` peer reads the **relaxed** map bilinearly, so there each texel keeps the narrowest
+cone of its 3×3 neighbourhood (the cone read anywhere in a cell is then no wider than any
+corner's). The rule itself is applied to texels; between them the bilinear surface can rise
+above a chord of a cone (a cone's surface is convex, the bilinear patch between points on it
+lies above it), so the conservative cones are narrowed by :data:`TEXEL_MARGIN` (5 %): a step
+then rarely grazes the solid (6–11 of 3000 random steps on the test fields, 35–51 without the
+margin), and never passes through it (the tests check both).
 
 Both maps are cached on disk by the field's content hash.
 
@@ -78,8 +83,11 @@ NEAR_RADIUS = 3
 #: nearer than it is (doubling: up to 2×; the built cone on 128² maps, against brute force, in
 #: the mean: 0.70 of it on `sine` with doubling, 0.94 with 1.25)
 RING_GROWTH = 1.25
+#: a conservative cone is this fraction of the rule's: the rule holds on texels, and between
+#: them the bilinear surface can rise above a chord of the cone (module docstring)
+TEXEL_MARGIN = 0.95
 #: bump when a rule changes, so cached maps of an older rule are not reused
-VERSION = 4
+VERSION = 5
 
 
 @device
@@ -241,8 +249,14 @@ def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
         _near(heights, wrap, NEAR_RADIUS, di, dj, dist_near, float(heights.max()),
               kind == "relaxed", out)
         bar.advance()
-        cones = np.empty((rows, cols), dtype=np.float32)
-        _min3(out, wrap, cones)
+        if kind == "relaxed":
+            # read bilinearly (the `cone` peer): each texel's cone narrowed to its 3×3 minimum
+            cones = np.empty((rows, cols), dtype=np.float32)
+            _min3(out, wrap, cones)
+        else:
+            # each texel's own cone (the reader takes what a point needs, above), narrowed for
+            # the bilinear surface between texels
+            cones = out * np.float32(TEXEL_MARGIN)
         bar.advance()
     return cones
 
@@ -314,7 +328,9 @@ def cone_map_brute(field: HeightField, kind: Kind = "conservative") -> np.ndarra
     out = np.empty(field.shape, dtype=np.float64)
     cap = RELAXED_MAX_RATIO if kind == "relaxed" else math.inf
     _brute(heights, field.wrap, kind == "relaxed", cap, out)
-    # the 3×3 minimum by an independent implementation
+    if kind == "conservative":
+        return (out * TEXEL_MARGIN).astype(np.float32)
+    # the relaxed map's 3×3 minimum by an independent implementation
     return ndimage.minimum_filter(out, size=3, mode="wrap" if field.wrap else "nearest").astype(
         np.float32)
 

@@ -23,11 +23,18 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    (the middle of the rest where the tangent does not come down to the ray). A budget over a
    texel spends the part over one on the cells of 6, so the two errors add up to the budget.
 2. **Start at the top** (``H = 1``), so the first crossing met is the one nearest the eye.
-3. **Cone-bounded steps.** No relief lies inside the cone below a fetched point, so the gain
-   ``γ_c = c/(c·V_h + s·sin θ)`` moves the ray to the cone's boundary without touching the
-   surface (Dummer 2006; where the cone is wide, ``γ_c → 1/V_h``: Kaneko's step from the current
-   point, which lands on flat ground at once, where the paper's gain of 1 only shrinks the error
-   by ``1 − V_h`` per step).
+3. **Cone-bounded steps.** No relief lies inside the cone that stands on each texel (its own
+   conservative cone, apex at the texel's height: :mod:`reliefkit.materials.conemap`). The
+   fetch's quad holds four of them: the narrowest, with its apex at the interpolated surface, is
+   the point's cone, and the gain ``γ_c = c/(c·V_h + s·sin θ)`` moves the ray to its boundary
+   without touching the surface (Dummer 2006; where the cone is wide, ``γ_c → 1/V_h``: Kaneko's
+   step from the current point, which lands on flat ground at once, where the paper's gain of 1
+   only shrinks the error by ``1 − V_h`` per step). Where longer, the step goes on to where the
+   ray leaves the own cone of the cell's corner it heads for, the smaller root of
+   ``|w − δ·m|² = c_k²·(g_k − δ)²`` in the drop ``δ`` (``w`` the point's offset from the
+   corner, ``m`` the ray's uv travel per unit of H, ``g_k`` its height above the corner): where
+   cones span a texel or two (rough maps, grazing views) that corner lies up to a texel further
+   along the ray than the point, and its cone carries the step that much further.
 4. **Certified by the landing's cell.** A step lands on the far side of the cell that holds the
    cone's boundary (just before the ray leaves it): the landing's patch is that cell's, so the
    part of the step past the cone is solved exactly by the quadratic at no extra fetch, and a
@@ -51,7 +58,8 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    take its secant from a point further off).
    A landing under the surface brackets the visible crossing within the step's uncovered part
    (at most ``2·budget`` texels): the root of the landing's cell where the ray enters that cell
-   above the surface, else the secant point of the step.
+   above the surface, else the secant point of the step, kept within ``budget`` of both ends of
+   that part (so never more than that off).
 6. **A budget over a texel** moves the landing of 4 on by ``budget − 1`` texels, to the far
    side of the cell that holds the point that far past the cone's boundary: the cells it passes
    are taken as empty (a bump thinner than that may be missed, the error accepted), the
@@ -123,7 +131,7 @@ from .._numba import device, frozen, kernel, prange
 from ..materials import conemap
 from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
-from ..materials.sampling import bilinear_rg
+from ..materials.sampling import bilinear_rg, texel_index
 from ._silhouette import SILHOUETTES, plane_crossing, volume_exit
 from ._walk import _axis_step, _cell_poly, _clamp_cell, _solve_cell
 from .registry import Method, Param, register
@@ -190,6 +198,57 @@ def _cone_drop(c, gap, a, b, lift, ray_h):
     return c * gap * a / (c * a + b * (1.0 - c))
 
 
+@device
+def _quad_cones(texture, wrap, ci, cj, ki, kj):
+    """The cell's narrowest corner cone, and one corner's height and cone (encoded, as stored).
+
+    ``(ci, cj)`` is the cell (its lower texels), ``(ci + ki, cj + kj)`` the corner asked for; its
+    height is −1 where that corner lies off a clamped field (no cone stands there).
+    """
+    rows = texture.shape[0]
+    cols = texture.shape[1]
+    narrowest = 1.0
+    h_k = -1.0
+    c_k = 0.0
+    for di in range(2):
+        i = ci + di
+        ti = texel_index(i, rows, wrap)
+        for dj in range(2):
+            j = cj + dj
+            tj = texel_index(j, cols, wrap)
+            g = np.float64(texture[ti, tj, 1])
+            narrowest = min(narrowest, g)
+            if di == ki and dj == kj and (wrap or (ti == i and tj == j)):
+                h_k = np.float64(texture[ti, tj, 0])
+                c_k = g
+    return narrowest, h_k, c_k
+
+
+@device
+def _corner_drop(g, gap, wu, wv, mu, mv, r):
+    """Rule 3's step in a corner texel's own cone: the drop in H at which the ray leaves it.
+
+    ``g`` is the corner's encoded cone (``c = g/(1 − g)``), ``gap`` the ray's height above the
+    corner's, ``(wu, wv)`` the point's offset from the corner (uv) and ``(mu, mv)`` the ray's uv
+    travel per unit of H down (``|m| = r``). The ray is in the cone while
+    ``|w − δ·m|² ≤ c²·(gap − δ)²``, a quadratic in δ scaled by ``(1 − g)²``; 0 where the point
+    is not inside.
+    """
+    if gap <= 0.0:
+        return 0.0
+    k = (1.0 - g) * (1.0 - g)
+    gg = g * g
+    qc = k * (wu * wu + wv * wv) - gg * gap * gap
+    if not qc < 0.0:
+        return 0.0
+    qa = k * r * r - gg
+    qb = 2.0 * (gg * gap - k * (wu * mu + wv * mv))
+    den = qb + math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))
+    if not den > 0.0:
+        return 0.0
+    return -2.0 * qc / den
+
+
 @kernel
 def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             overrelax, bend, silhouettes, t_out, fetches, iterations, converged, hit):
@@ -216,6 +275,11 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         pv = p0v[k]
         du = vu[k]
         dv = vv[k]
+        # 3.: the corner of each cell the ray heads for, and its uv travel per unit of H down
+        ki = 1 if dv < 0.0 else 0
+        kj = 1 if du < 0.0 else 0
+        mu = t_max * du
+        mv = t_max * dv
         if span <= 2.0 * budget:
             # 1. the whole ray spans at most 2·budget texels: any point of it is within budget
             # of the hit, and Kaneko's step from its middle gives the depth (one fetch)
@@ -263,7 +327,10 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         while n_fetch < max_steps:
             cj = _cell_at(t_b, cols, wrap, pu, du)
             ci = _cell_at(t_b, rows, wrap, pv, dv)
-            h, c = bilinear_rg(texture, wrap, pu + t_b * du, pv + t_b * dv)
+            h, _ = bilinear_rg(texture, wrap, pu + t_b * du, pv + t_b * dv)
+            # the cone at the point: the narrowest of its cell's corners (the apex at the
+            # interpolated surface), and the own cone of the corner ahead (3.)
+            c, h_k, c_k = _quad_cones(texture, wrap, ci, cj, ki, kj)
             n_fetch += 1
             ray_h = t_b / t_max
             at_end = t_b <= t_end  # the ray is where it leaves the volume
@@ -322,8 +389,11 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             if found:
                 if t_hi < t_a and t_root >= t_hi and not covered:
                     # under already where the ray enters the cell: the crossing lies in the
-                    # step's uncovered part, at most 2·budget texels; its secant point
-                    t_root = min(max(t_b + (t_p - t_b) * d / (d + g_p), t_hi), t_a)
+                    # step's uncovered part [t_hi, t_a], at most 2·budget texels; its secant
+                    # point, kept within budget of both ends (so never more than that off)
+                    t_root = min(max(t_b + (t_p - t_b) * d / (d + g_p),
+                                     max(t_hi, t_a - budget / per_t)),
+                                 min(t_a, t_hi + budget / per_t))
                 t = t_root
                 done = True
                 break
@@ -332,6 +402,15 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                 break
             gap = -d
             drop_c = _cone_drop(c, gap, a, b, lift, ray_h)  # 3. the conservative cone step
+            c_step = c  # the cone the step is taken in
+            if lift >= 0.0 and h_k >= 0.0:
+                # ... or, where longer, the step in the own cone of the cell's corner ahead
+                # (flat or convex: the bent ray lies above the straight one from the point)
+                drop_k = _corner_drop(c_k, gap + h - h_k, (pu + t_b * du) - (cj + kj + 0.5) / cols,
+                                      (pv + t_b * dv) - (ci + ki + 0.5) / rows, mu, mv, r)
+                if drop_k > drop_c:
+                    drop_c = drop_k
+                    c_step = c_k
             t_p = t_b
             g_p = gap
             # the paper's update with the cone's gain, formula (5); where the cone's boundary
@@ -374,10 +453,9 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             if wide:
                 creeping = False
             near = gap * per_h <= 2.0 * budget
-            drop = max(min((1.0 if c >= 1.0 else overrelax) * drop_c, drop_c + reach_h),
-                       drop_c + floor_h)
+            drop = max(min(overrelax * drop_c, drop_c + reach_h), drop_c + floor_h)
             t_long = t_p - drop * t_max
-            longer = t_long < t_exit and (wide or (near and not creeping))
+            longer = c_step < 1.0 and t_long < t_exit and (wide or (near and not creeping))
             t_b = max(t_long, t_end) if longer else t_exit
         if missed:
             t = t_end
@@ -403,9 +481,10 @@ def _textures(field, data):
     texture, _ = data
     return (TextureMap("rk_cone_map", (texture,), "unorm16", ("height", "cone ratio"),
                        "h = (texel & 0xFFFF)/65535; encoded cone G = (texel >> 16)/65535, the "
-                       "conservative cone ratio c = G/(1 - G) (horizontal texture units per unit "
-                       "of normalised height; G = 1: no relief rises anywhere); both bilinear "
-                       "from a texel quad, in the shader",
+                       "texel's own conservative cone ratio c = G/(1 - G) (horizontal texture "
+                       "units per unit of normalised height; G = 1: no relief rises anywhere); "
+                       "the shader reads a texel quad: the height bilinear, the point's cone the "
+                       "narrowest of the four, and the own cone of the corner the ray heads for",
                        filtering="nearest", wrap=field.wrap,
                        rounding="height to nearest; G rounded down (a cone never wider than "
                        "built)", upload="packed"),)

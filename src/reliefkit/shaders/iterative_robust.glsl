@@ -6,9 +6,10 @@
 //     both ends (6. spends the part of a budget over a texel);
 //  2. otherwise it starts at the top of the relief volume (H = 1): the first crossing met is the
 //     visible one;
-//  3. every step is the paper's update P += γ·d·w, H += γ·d·V.z; the conservative cone read with
-//     the height (no relief inside it) gives γ_c = c/(c·V.z + s·sin θ), the step to the cone's
-//     boundary (Kaneko's 1/V.z where the cone is wide);
+//  3. every step is the paper's update P += γ·d·w, H += γ·d·V.z; the narrowest of the quad's four
+//     conservative cones (each texel's own: no relief inside it) gives γ_c = c/(c·V.z + s·sin θ),
+//     the step to the cone's boundary (Kaneko's 1/V.z where the cone is wide), or, where longer,
+//     the step to where the ray leaves the own cone of the corner it heads for;
 //  4. each fetch reads the texel quad of the cell the point lies in (height and cone at the
 //     point, bilinear, and the cell's patch): a step lands just before the ray leaves the cell
 //     that holds the cone's boundary, so the part past the cone is solved exactly by the
@@ -22,7 +23,7 @@
 //     landing (4., 6.), keeping what the failed landing frees ahead of it (its cone step, its
 //     cell where no root lies in it) for the walk to jump (at budgets up to a texel); landing
 //     under the surface, the crossing is the root of the landing's cell where the ray enters it
-//     above the surface, else the secant point of the step;
+//     above the surface, else the secant point of the step (within budget of both ends);
 //  6. with a budget over a texel, the landing of 4 moves on by budget − 1 texels (to the far side
 //     of the cell that holds that point), the cells it passes taken as empty; a longer step is
 //     taken only past it, and a failed one goes back to it.
@@ -173,6 +174,15 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     // the cells along each axis (rk_axis)
     RkAxis ax = rk_axis(ray.p0.x, ray.V.x, size.x, wrap, t_max);
     RkAxis ay = rk_axis(ray.p0.y, ray.V.y, size.y, wrap, t_max);
+    // 3.: the corner of each cell the ray heads for (its texel in the quad's order, its offset in
+    // the cell, the cells where it lies on a clamped field), and the ray's uv travel per unit of H
+    // down (|m| = r)
+    float kj = ray.V.x < 0.0 ? 1.0 : 0.0;
+    float ki = ray.V.y < 0.0 ? 1.0 : 0.0;
+    vec4 ahead = vec4(ki * (1.0 - kj), ki * kj, (1.0 - ki) * kj, (1.0 - ki) * (1.0 - kj));
+    vec2 corner_lo = wrap ? vec2(-3.0e38) : vec2(-kj, -ki);
+    vec2 corner_hi = wrap ? vec2(3.0e38) : fsize - 1.0 - vec2(kj, ki);
+    vec2 m = t_max * ray.V.xy;
     float s16 = s * (1.0 / 65535.0);  // s per 16-bit height code
     float c2_rate = s16 * ax.rate * ay.rate;
     float t_texel = 1.0 / per_t;  // t per texel along the ray
@@ -212,11 +222,13 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         vec4 hs;
         vec4 cs;
         rk_cone_quad(ci, cj, size, inv_size, wrap, hs, cs);
-        // the point's place in its cell, and the bilinear height and cone there
+        // the point's place in its cell, and the bilinear height there
         float px = x - cj;
         float py = y - ci;
         float h = rk_quad_bilinear(hs, px, py) * (1.0 / 65535.0);
-        float c = rk_quad_bilinear(cs, px, py) * (1.0 / 65535.0);
+        // the cone at the point: the narrowest of its cell's corners (the apex at the
+        // interpolated surface), and the own cone of the corner ahead (3.)
+        float c = min(min(cs.x, cs.y), min(cs.z, cs.w)) * (1.0 / 65535.0);
         float ray_h = t_b * inv_t_max;
         bool at_end = t_b <= t_end;  // the ray is where it leaves the volume
 #ifdef RK_SILHOUETTES
@@ -238,6 +250,27 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #else
         drop_c = c * gap * a / (c * a + b * (1.0 - c));
 #endif
+        // ... or, where longer, the step in the own cone of the cell's corner ahead (flat or
+        // convex: the bent ray lies above the straight one from the point): the drop at which
+        // |w − δ·m|² = c_k²·(g_k − δ)², a quadratic in δ scaled by (1 − G_k)²
+        float g_k = dot(cs, ahead) * (1.0 / 65535.0);
+        float gap_k = gap + h - dot(hs, ahead) * (1.0 / 65535.0);
+        vec2 w_k = vec2(px - kj, py - ki) * inv_size;  // the point's offset from the corner
+        float k2 = (1.0 - g_k) * (1.0 - g_k);
+        float gg = g_k * g_k;
+        float qc = k2 * dot(w_k, w_k) - gg * gap_k * gap_k;
+        float qa = k2 * (r * r) - gg;
+        float qb = 2.0 * (gg * gap_k - k2 * dot(w_k, m));
+        float den = qb + sqrt(max(qb * qb - 4.0 * qa * qc, 0.0));
+        bool corner = gap_k > 0.0 && qc < 0.0 && den > 0.0
+                      && all(greaterThanEqual(vec2(cj, ci), corner_lo))
+                      && all(lessThanEqual(vec2(cj, ci), corner_hi));
+#ifdef RK_SILHOUETTES
+        corner = corner && lift >= 0.0;
+#endif
+        float drop_k = corner ? -2.0 * qc / den : 0.0;
+        float c_step = drop_k > drop_c ? g_k : c;  // the cone the step is taken in
+        drop_c = max(drop_c, drop_k);
         bool covered = longer && d < 0.0;
         bool failed = false;
         if (covered) {
@@ -354,10 +387,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         bool wide = drop_c >= reach_h;
         creeping = creeping && !wide;
         bool near = gap <= reach_h;
-        float drop = max(min((c >= 1.0 ? 1.0 : overrelax) * drop_c, drop_c + reach_h),
-                         drop_c + floor_h);
+        float drop = max(min(overrelax * drop_c, drop_c + reach_h), drop_c + floor_h);
         float t_long = t_p - drop * t_max;
-        longer = t_long < t_exit && (wide || (near && !creeping));
+        longer = c_step < 1.0 && t_long < t_exit && (wide || (near && !creeping));
         t_b = longer ? max(t_long, t_end) : t_exit;
     }
     if (rest) {
@@ -370,7 +402,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         t = min(max(t, t_a - rest_budget * t_texel), t_end + rest_budget * t_texel);
     } else if (done) {
         if (secant) {
-            t = clamp(t_b + (t_p - t_b) * d / (d + g_p), t_hi, t_a);
+            // kept within budget of both ends of the step's uncovered part [t_hi, t_a]
+            t = clamp(t_b + (t_p - t_b) * d / (d + g_p), max(t_hi, t_a - budget * t_texel),
+                      min(t_a, t_hi + budget * t_texel));
         } else if (poly.x >= 0.0) {
             t = t_hi;
         } else {

@@ -54,8 +54,10 @@ RESOURCE_NOTES: dict[str, str] = {
 #: entries that differ for one method: (method, name) -> note
 METHOD_RESOURCE_NOTES: dict[tuple[str, str], str] = {
     ("iterative_robust", "rk_cone_map"): (
-        "the conservative cone map (no relief inside any cone; each texel keeps the narrowest "
-        "cone of its 3x3 neighbourhood; reliefkit.materials.conemap), uploaded PACKED: one "
+        "the conservative cone map (no relief inside any cone; each texel keeps its own cone, "
+        "narrowed by 5 % for the bilinear surface between texels; the shader takes the "
+        "narrowest of a cell's four, and the own cone of the corner the ray heads for; "
+        "reliefkit.materials.conemap), uploaded PACKED: one "
         "R32UI texel per texel, bits 0-15 = the 16-bit height code (always height), bits 16-31 "
         "= the 16-bit code of g = c/(1 + c) of the cone ratio c (horizontal texture units per "
         "unit of normalised height; g = 1: nothing rises anywhere); the shader decodes both "
