@@ -88,9 +88,10 @@ def test_iterative_methods_match_the_cpu_statistically(method, material):
     assert abs(gpu.fetches.mean() / cpu.fetches.mean() - 1.0) <= 0.02
 
 
-@pytest.mark.parametrize("budget", [0.5, 3.0])
+@pytest.mark.parametrize("budget", [0.5, 1.0, 3.0])
 def test_iterative_robust_budgets_match_the_cpu(budget):
-    # below a texel the longer steps shorten; above one the landings pass cells taken as empty
+    # below a texel the longer steps shorten; above one the landings pass cells taken as empty;
+    # at the default, ray by ray too (the corner cones' steps and checks)
     field = bricks()
     uv, view = rays(theta=(45.0, 75.0, 85.0))
     cpu = rk.trace("iterative_robust", field, uv, view, scale=0.1, budget=budget)

@@ -48,14 +48,16 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    gap is within ``2·budget`` texels of the ray (the surface is about to be met) and no check
    has failed since the cone was last that wide, the step is ``overrelax`` cone steps instead
    (at most ``2·budget`` texels past the cone's boundary, at least ``budget``, and none where
-   nothing rises anywhere) when that goes past the cell. Its landing's cone covers it backwards
-   when ``c_n·(g_n + u) > u·r`` (``g_n`` the landing's gap, ``u`` the part not covered,
-   ``r = s·tan θ``), as over-relaxed sphere tracing verifies its steps (Keinert et al. 2014);
-   where that fails, the ray goes back to the cone step's landing (one fetch) and walks on from
-   there, keeping what the failed landing freed ahead of it: its own cone step, and its cell
-   where the quad holds no root; a cone step of the walk that reaches that stretch goes on to
-   its far end (at budgets up to a texel: where landings pass cells, 6, a bracket past it would
-   take its secant from a point further off).
+   the step's cone is one in which nothing rises anywhere) when that goes past the cell. Its
+   landing's cone covers it backwards when ``c_n·(g_n + u) > u·r`` (``g_n`` the landing's gap,
+   ``u`` the part not covered, ``r = s·tan θ``), as over-relaxed sphere tracing verifies its
+   steps (Keinert et al. 2014), or where the own cone of the landing cell's corner behind it
+   (the one the ray comes from) holds both ends of that part, and so all of it. Where that
+   fails, the ray goes back to the cone step's landing (one fetch) and walks on from there,
+   keeping what the failed landing freed ahead of it: its own cone step, and its cell where the
+   quad holds no root; a cone step of the walk that reaches that stretch goes on to its far end
+   (at budgets up to a texel: where landings pass cells, 6, a bracket past it would take its
+   secant from a point further off).
    A landing under the surface brackets the visible crossing within the step's uncovered part
    (at most ``2·budget`` texels): the root of the landing's cell where the ray enters that cell
    above the surface, else the secant point of the step, kept within ``budget`` of both ends of
@@ -200,16 +202,19 @@ def _cone_drop(c, gap, a, b, lift, ray_h):
 
 @device
 def _quad_cones(texture, wrap, ci, cj, ki, kj):
-    """The cell's narrowest corner cone, and one corner's height and cone (encoded, as stored).
+    """The cell's narrowest corner cone, and the heights and cones (encoded, as stored) of the
+    corner ``(ci + ki, cj + kj)`` and of the one across the cell from it.
 
-    ``(ci, cj)`` is the cell (its lower texels), ``(ci + ki, cj + kj)`` the corner asked for; its
-    height is −1 where that corner lies off a clamped field (no cone stands there).
+    ``(ci, cj)`` is the cell (its lower texels); a corner's height is −1 where it lies off a
+    clamped field (no cone stands there).
     """
     rows = texture.shape[0]
     cols = texture.shape[1]
     narrowest = 1.0
     h_k = -1.0
     c_k = 0.0
+    h_b = -1.0
+    c_b = 0.0
     for di in range(2):
         i = ci + di
         ti = texel_index(i, rows, wrap)
@@ -218,10 +223,21 @@ def _quad_cones(texture, wrap, ci, cj, ki, kj):
             tj = texel_index(j, cols, wrap)
             g = np.float64(texture[ti, tj, 1])
             narrowest = min(narrowest, g)
-            if di == ki and dj == kj and (wrap or (ti == i and tj == j)):
-                h_k = np.float64(texture[ti, tj, 0])
-                c_k = g
-    return narrowest, h_k, c_k
+            if wrap or (ti == i and tj == j):
+                if di == ki and dj == kj:
+                    h_k = np.float64(texture[ti, tj, 0])
+                    c_k = g
+                elif di != ki and dj != kj:
+                    h_b = np.float64(texture[ti, tj, 0])
+                    c_b = g
+    return narrowest, h_k, c_k, h_b, c_b
+
+
+@device
+def _inside_cone(g, gap, wu, wv):
+    """Whether a point ``gap`` above a texel's height, offset ``(wu, wv)`` (uv) from it, lies
+    inside the texel's own cone (encoded ``g``: ``|w| < c·gap``, scaled by ``(1 − g)²``)."""
+    return gap > 0.0 and (1.0 - g) * (1.0 - g) * (wu * wu + wv * wv) < g * g * gap * gap
 
 
 @device
@@ -243,10 +259,18 @@ def _corner_drop(g, gap, wu, wv, mu, mv, r):
         return 0.0
     qa = k * r * r - gg
     qb = 2.0 * (gg * gap - k * (wu * mu + wv * mv))
-    den = qb + math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))
+    root = math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))
+    # the smaller positive root (one lies in (0, gap]: the ray is inside, the cone closes at
+    # the corner's height), in the form that does not cancel (qb < 0 only where qa > 0)
+    if qb >= 0.0:
+        num = -2.0 * qc
+        den = qb + root
+    else:
+        num = root - qb
+        den = 2.0 * qa
     if not den > 0.0:
         return 0.0
-    return -2.0 * qc / den
+    return min(num / den, gap)
 
 
 @kernel
@@ -330,7 +354,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             h, _ = bilinear_rg(texture, wrap, pu + t_b * du, pv + t_b * dv)
             # the cone at the point: the narrowest of its cell's corners (the apex at the
             # interpolated surface), and the own cone of the corner ahead (3.)
-            c, h_k, c_k = _quad_cones(texture, wrap, ci, cj, ki, kj)
+            c, h_k, c_k, h_b, c_b = _quad_cones(texture, wrap, ci, cj, ki, kj)
             n_fetch += 1
             ray_h = t_b / t_max
             at_end = t_b <= t_end  # the ray is where it leaves the volume
@@ -341,12 +365,23 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             else:
                 d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
             t = t_b
+            gap = -d
+            drop_c = _cone_drop(c, gap, a, b, lift, ray_h)  # 3. the conservative cone step
+            c_step = c  # the cone the step is taken in
+            if lift >= 0.0 and h_k >= 0.0:
+                # ... or, where longer, the step in the own cone of the cell's corner ahead
+                # (flat or convex: the bent ray lies above the straight one from the point)
+                drop_k = _corner_drop(c_k, gap + h - h_k, (pu + t_b * du) - (cj + kj + 0.5) / cols,
+                                      (pv + t_b * dv) - (ci + ki + 0.5) / rows, mu, mv, r)
+                if drop_k > drop_c:
+                    drop_c = drop_k
+                    c_step = c_k
             covered = longer and d < 0.0
             failed = False
             if covered:
                 # 5. above the surface after a longer step: covered back to t_a by the landing
                 # point's cone, c·(g_n + u·rise) > u·r (× (1 − g)), or back to the cone step's
-                # landing
+                # landing (below)
                 u = (t_a - t_b) / t_max
                 rise = 1.0
                 if silhouettes:
@@ -354,6 +389,14 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                     # (its tangent where convex, its chord where concave)
                     rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u
                 failed = not c * (u * rise - d) > u * r * (1.0 - c)
+                if failed and lift == 0.0 and h_b >= 0.0:
+                    # ... or by the own cone of the cell's corner behind it (the one the ray
+                    # comes from): a segment whose two ends lie in a cone lies in it
+                    wu = (pu + t_b * du) - (cj + 1 - kj + 0.5) / cols
+                    wv = (pv + t_b * dv) - (ci + 1 - ki + 0.5) / rows
+                    g_b = h - h_b - d
+                    failed = not (_inside_cone(c_b, g_b, wu, wv) and _inside_cone(
+                        c_b, g_b + u, wu + u * mu, wv + u * mv))
                 covered = not failed
             # 4. the landing's cell, exactly, on to where the ray leaves it: from the point where
             # its cone covered the step behind it (5.), else from t_a where the cell holds it,
@@ -377,7 +420,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                 # end (3.; not where landings pass cells, 6.: a bracket past it would take its
                 # secant from a point further off, measured to cost accuracy)
                 if skip_t == 0.0:
-                    kept_lo = t_b - _cone_drop(c, -d, a, b, lift, ray_h) * t_max
+                    kept_lo = t_b - drop_c * t_max
                     kept_hi = t_b
                     if not found:
                         kept_lo = min(kept_lo, t_free)
@@ -400,17 +443,6 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             if at_end:
                 missed = True  # where the ray leaves the volume through its top
                 break
-            gap = -d
-            drop_c = _cone_drop(c, gap, a, b, lift, ray_h)  # 3. the conservative cone step
-            c_step = c  # the cone the step is taken in
-            if lift >= 0.0 and h_k >= 0.0:
-                # ... or, where longer, the step in the own cone of the cell's corner ahead
-                # (flat or convex: the bent ray lies above the straight one from the point)
-                drop_k = _corner_drop(c_k, gap + h - h_k, (pu + t_b * du) - (cj + kj + 0.5) / cols,
-                                      (pv + t_b * dv) - (ci + ki + 0.5) / rows, mu, mv, r)
-                if drop_k > drop_c:
-                    drop_c = drop_k
-                    c_step = c_k
             t_p = t_b
             g_p = gap
             # the paper's update with the cone's gain, formula (5); where the cone's boundary

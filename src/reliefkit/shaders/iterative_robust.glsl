@@ -19,9 +19,11 @@
 //  5. where the cone step spans 2·budget texels, or the gap is within 2·budget texels and no
 //     check has failed since the cone was last that wide, a step that would leave the cell is
 //     `overrelax` cone steps instead (at most 2·budget texels past the cone, at least budget),
-//     verified by the landing's cone (c_n·(g_n + u) > u·r) or taken back to the cone step's
-//     landing (4., 6.), keeping what the failed landing frees ahead of it (its cone step, its
-//     cell where no root lies in it) for the walk to jump (at budgets up to a texel); landing
+//     verified by the landing's cone (c_n·(g_n + u) > u·r) or the own cone of its cell's corner
+//     behind it (holding both ends of the part), or taken back to the cone step's landing (4.,
+//     6.), keeping what the failed landing frees ahead of it (its cone step, its cell where no
+//     root lies in it) for the walk to jump (at budgets up to a texel); no longer step in a cone
+//     where nothing rises anywhere; landing
 //     under the surface, the crossing is the root of the landing's cell where the ray enters it
 //     above the surface, else the secant point of the step (within budget of both ends);
 //  6. with a budget over a texel, the landing of 4 moves on by budget − 1 texels (to the far side
@@ -182,6 +184,10 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     vec4 ahead = vec4(ki * (1.0 - kj), ki * kj, (1.0 - ki) * kj, (1.0 - ki) * (1.0 - kj));
     vec2 corner_lo = wrap ? vec2(-3.0e38) : vec2(-kj, -ki);
     vec2 corner_hi = wrap ? vec2(3.0e38) : fsize - 1.0 - vec2(kj, ki);
+    // 5.: the corner across the cell from it, the one the ray comes from
+    vec4 behind = ahead.zwxy;
+    vec2 behind_lo = wrap ? vec2(-3.0e38) : vec2(kj, ki) - 1.0;
+    vec2 behind_hi = wrap ? vec2(3.0e38) : fsize - 2.0 + vec2(kj, ki);
     vec2 m = t_max * ray.V.xy;
     float s16 = s * (1.0 / 65535.0);  // s per 16-bit height code
     float c2_rate = s16 * ax.rate * ay.rate;
@@ -261,14 +267,17 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float qc = k2 * dot(w_k, w_k) - gg * gap_k * gap_k;
         float qa = k2 * (r * r) - gg;
         float qb = 2.0 * (gg * gap_k - k2 * dot(w_k, m));
-        float den = qb + sqrt(max(qb * qb - 4.0 * qa * qc, 0.0));
+        float root = sqrt(max(qb * qb - 4.0 * qa * qc, 0.0));
+        // the smaller positive root, in the form that does not cancel (qb < 0 only where qa > 0)
+        float num = qb >= 0.0 ? -2.0 * qc : root - qb;
+        float den = qb >= 0.0 ? qb + root : 2.0 * qa;
         bool corner = gap_k > 0.0 && qc < 0.0 && den > 0.0
                       && all(greaterThanEqual(vec2(cj, ci), corner_lo))
                       && all(lessThanEqual(vec2(cj, ci), corner_hi));
 #ifdef RK_SILHOUETTES
         corner = corner && lift >= 0.0;
 #endif
-        float drop_k = corner ? -2.0 * qc / den : 0.0;
+        float drop_k = corner ? min(num / den, gap_k) : 0.0;
         float c_step = drop_k > drop_c ? g_k : c;  // the cone the step is taken in
         drop_c = max(drop_c, drop_k);
         bool covered = longer && d < 0.0;
@@ -283,6 +292,22 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             float rise = 1.0;
 #endif
             failed = !(c * (u * rise - d) > u * r * (1.0 - c));
+            // ... or by the own cone of the cell's corner behind it (the one the ray comes
+            // from): a segment whose two ends lie in a cone lies in it
+            float g_b = dot(cs, behind) * (1.0 / 65535.0);
+            float gap_b = h - dot(hs, behind) * (1.0 / 65535.0) - d;
+            vec2 w_b = vec2(px - (1.0 - kj), py - (1.0 - ki)) * inv_size;
+            vec2 w_a = w_b + u * m;
+            float k_b = (1.0 - g_b) * (1.0 - g_b);
+            float gg_b = g_b * g_b;
+            bool behind_covers = gap_b > 0.0 && k_b * dot(w_b, w_b) < gg_b * gap_b * gap_b
+                                 && k_b * dot(w_a, w_a) < gg_b * (gap_b + u) * (gap_b + u)
+                                 && all(greaterThanEqual(vec2(cj, ci), behind_lo))
+                                 && all(lessThanEqual(vec2(cj, ci), behind_hi));
+#ifdef RK_SILHOUETTES
+            behind_covers = behind_covers && lift == 0.0;
+#endif
+            failed = failed && !behind_covers;
             covered = !failed;
         }
         // 4. the landing's cell, exactly, on to where the ray leaves it (the quad is in hand, so
