@@ -292,22 +292,24 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             float rise = 1.0;
 #endif
             failed = !(c * (u * rise - d) > u * r * (1.0 - c));
-            // ... or by the own cone of the cell's corner behind it (the one the ray comes
-            // from): a segment whose two ends lie in a cone lies in it
-            float g_b = dot(cs, behind) * (1.0 / 65535.0);
-            float gap_b = h - dot(hs, behind) * (1.0 / 65535.0) - d;
-            vec2 w_b = vec2(px - (1.0 - kj), py - (1.0 - ki)) * inv_size;
-            vec2 w_a = w_b + u * m;
-            float k_b = (1.0 - g_b) * (1.0 - g_b);
-            float gg_b = g_b * g_b;
-            bool behind_covers = gap_b > 0.0 && k_b * dot(w_b, w_b) < gg_b * gap_b * gap_b
-                                 && k_b * dot(w_a, w_a) < gg_b * (gap_b + u) * (gap_b + u)
-                                 && all(greaterThanEqual(vec2(cj, ci), behind_lo))
-                                 && all(lessThanEqual(vec2(cj, ci), behind_hi));
+            if (failed) {
+                // ... or by the own cone of the cell's corner behind it (the one the ray comes
+                // from): a segment whose two ends lie in a cone lies in it
+                float g_b = dot(cs, behind) * (1.0 / 65535.0);
+                float gap_b = h - dot(hs, behind) * (1.0 / 65535.0) - d;
+                vec2 w_b = vec2(px - (1.0 - kj), py - (1.0 - ki)) * inv_size;
+                vec2 w_a = w_b + u * m;
+                float k_b = (1.0 - g_b) * (1.0 - g_b);
+                float gg_b = g_b * g_b;
+                bool behind_covers = gap_b > 0.0 && k_b * dot(w_b, w_b) < gg_b * gap_b * gap_b
+                                     && k_b * dot(w_a, w_a) < gg_b * (gap_b + u) * (gap_b + u)
+                                     && all(greaterThanEqual(vec2(cj, ci), behind_lo))
+                                     && all(lessThanEqual(vec2(cj, ci), behind_hi));
 #ifdef RK_SILHOUETTES
-            behind_covers = behind_covers && lift == 0.0;
+                behind_covers = behind_covers && lift == 0.0;
 #endif
-            failed = failed && !behind_covers;
+                failed = !behind_covers;
+            }
             covered = !failed;
         }
         // 4. the landing's cell, exactly, on to where the ray leaves it (the quad is in hand, so
