@@ -60,8 +60,9 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    secant from a point further off).
    A landing under the surface brackets the visible crossing within the step's uncovered part
    (at most ``2·budget`` texels): the root of the landing's cell where the ray enters that cell
-   above the surface, else the secant point of the step, kept within ``budget`` of both ends of
-   that part (so never more than that off).
+   above the surface, else the secant point of the step, kept within ``b = min(budget, 1)``
+   texels of both ends of that part where it spans at most ``2·b`` (so never more than ``b``
+   off; at budgets up to a texel, always), else within the part.
 6. **A budget over a texel** moves the landing of 4 on by ``budget − 1`` texels, to the far
    side of the cell that holds the point that far past the cone's boundary: the cells it passes
    are taken as empty (a bump thinner than that may be missed, the error accepted), the
@@ -433,10 +434,14 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
                 if t_hi < t_a and t_root >= t_hi and not covered:
                     # under already where the ray enters the cell: the crossing lies in the
                     # step's uncovered part [t_hi, t_a], at most 2·budget texels; its secant
-                    # point, kept within budget of both ends (so never more than that off)
-                    t_root = min(max(t_b + (t_p - t_b) * d / (d + g_p),
-                                     max(t_hi, t_a - budget / per_t)),
-                                 min(t_a, t_hi + budget / per_t))
+                    # point, kept within min(budget, 1) texels of both ends where the part is
+                    # at most twice that (so never more than that off; always, at budgets up
+                    # to a texel), else within the part
+                    half = rest_budget / per_t
+                    if t_a - t_hi > 2.0 * half:
+                        half = t_a - t_hi
+                    t_root = min(max(t_b + (t_p - t_b) * d / (d + g_p), max(t_hi, t_a - half)),
+                                 min(t_a, t_hi + half))
                 t = t_root
                 done = True
                 break

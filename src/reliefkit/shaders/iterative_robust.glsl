@@ -25,7 +25,8 @@
 //     root lies in it) for the walk to jump (at budgets up to a texel); no longer step in a cone
 //     where nothing rises anywhere; landing
 //     under the surface, the crossing is the root of the landing's cell where the ray enters it
-//     above the surface, else the secant point of the step (within budget of both ends);
+//     above the surface, else the secant point of the step (kept within min(budget, 1) of both
+//     ends where the part spans at most twice that);
 //  6. with a budget over a texel, the landing of 4 moves on by budget − 1 texels (to the far side
 //     of the cell that holds that point), the cells it passes taken as empty; a longer step is
 //     taken only past it, and a failed one goes back to it.
@@ -429,9 +430,13 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         t = min(max(t, t_a - rest_budget * t_texel), t_end + rest_budget * t_texel);
     } else if (done) {
         if (secant) {
-            // kept within budget of both ends of the step's uncovered part [t_hi, t_a]
-            t = clamp(t_b + (t_p - t_b) * d / (d + g_p), max(t_hi, t_a - budget * t_texel),
-                      min(t_a, t_hi + budget * t_texel));
+            // kept within min(budget, 1) texels of both ends of the step's uncovered part
+            // [t_hi, t_a] where it spans at most twice that (always, at budgets up to a
+            // texel), else within the part
+            float half_part = rest_budget * t_texel;
+            half_part = t_a - t_hi > 2.0 * half_part ? t_a - t_hi : half_part;
+            t = clamp(t_b + (t_p - t_b) * d / (d + g_p), max(t_hi, t_a - half_part),
+                      min(t_a, t_hi + half_part));
         } else if (poly.x >= 0.0) {
             t = t_hi;
         } else {
