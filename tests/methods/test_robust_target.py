@@ -51,11 +51,16 @@ def test_the_corner_step_ends_where_the_ray_leaves_the_corners_cone(g, gap, wu, 
         assert drop == 0.0
         return
     assert 0.0 < drop <= gap * (1 + 1e-9)
-    deltas = np.linspace(0.0, drop, 50)[:-1]
-    inside = np.linalg.norm(w[None, :] - deltas[:, None] * m[None, :], axis=1)
-    assert np.all(inside <= c * (gap - deltas) * (1 + 1e-9))
-    on = np.linalg.norm(w - drop * m)
-    assert on == pytest.approx(c * (gap - drop), rel=1e-6, abs=1e-12)
+
+    def inside(delta):
+        return np.linalg.norm(w[None, :] - delta[:, None] * m[None, :], axis=1) <= \
+            c * (gap - delta) * (1 + 1e-9)
+
+    assert np.all(inside(np.linspace(0.0, drop, 50)[:-1]))
+    # and out of it just past the drop (a millionth of the gap: where the ray passes close by
+    # the apex, the two roots nearly meet and the drop is known to about that)
+    past = drop + 1e-6 * gap
+    assert past >= gap or not inside(np.array([past]))[0]
 
 
 @pytest.mark.parametrize("scale", [0.05, 0.1])

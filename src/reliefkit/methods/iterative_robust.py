@@ -134,7 +134,7 @@ from .._numba import device, frozen, kernel, prange
 from ..materials import conemap
 from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
-from ..materials.sampling import bilinear_rg, texel_index
+from ..materials.sampling import bilinear, bilinear_rg, texel_index
 from ._silhouette import SILHOUETTES, plane_crossing, volume_exit
 from ._walk import _axis_step, _cell_poly, _clamp_cell, _solve_cell
 from .registry import Method, Param, register
@@ -352,7 +352,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         while n_fetch < max_steps:
             cj = _cell_at(t_b, cols, wrap, pu, du)
             ci = _cell_at(t_b, rows, wrap, pv, dv)
-            h, _ = bilinear_rg(texture, wrap, pu + t_b * du, pv + t_b * dv)
+            h = bilinear(heights, wrap, pu + t_b * du, pv + t_b * dv)
             # the cone at the point: the narrowest of its cell's corners (the apex at the
             # interpolated surface), and the own cone of the corner ahead (3.)
             c, h_k, c_k, h_b, c_b = _quad_cones(texture, wrap, ci, cj, ki, kj)
