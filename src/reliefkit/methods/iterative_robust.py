@@ -134,7 +134,7 @@ from .._numba import device, frozen, kernel, prange
 from ..materials import conemap
 from ..materials.maps import TextureMap
 from ..materials.precompute import Precompute
-from ..materials.sampling import bilinear, bilinear_rg, texel_index
+from ..materials.sampling import bilinear, texel_index
 from ._silhouette import SILHOUETTES, plane_crossing, volume_exit
 from ._walk import _axis_step, _cell_poly, _clamp_cell, _solve_cell
 from .registry import Method, Param, register
@@ -251,13 +251,11 @@ def _corner_drop(g, gap, wu, wv, mu, mv, r):
     ``|w − δ·m|² ≤ c²·(gap − δ)²``, a quadratic in δ scaled by ``(1 − g)²``; 0 where the point
     is not inside.
     """
-    if gap <= 0.0:
+    if not _inside_cone(g, gap, wu, wv):
         return 0.0
     k = (1.0 - g) * (1.0 - g)
     gg = g * g
-    qc = k * (wu * wu + wv * wv) - gg * gap * gap
-    if not qc < 0.0:
-        return 0.0
+    qc = k * (wu * wu + wv * wv) - gg * gap * gap  # < 0: the point is inside
     qa = k * r * r - gg
     qb = 2.0 * (gg * gap - k * (wu * mu + wv * mv))
     root = math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))
@@ -308,8 +306,8 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         if span <= 2.0 * budget:
             # 1. the whole ray spans at most 2·budget texels: any point of it is within budget
             # of the hit, and Kaneko's step from its middle gives the depth (one fetch)
-            h, _ = bilinear_rg(texture, wrap, pu + 0.5 * (t_end + t_max) * du,
-                               pv + 0.5 * (t_end + t_max) * dv)
+            h = bilinear(heights, wrap, pu + 0.5 * (t_end + t_max) * du,
+                         pv + 0.5 * (t_end + t_max) * dv)
             inside = True
             if silhouettes:
                 # where the bent ray comes down to s·h; a miss where it turns above it
