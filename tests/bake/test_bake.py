@@ -165,6 +165,20 @@ def test_parameters_are_recorded_and_validated(tmp_path):
     assert "albedo" not in sidecar  # a bare height field has no colour to write
 
 
+def test_the_uniforms_the_map_sets_are_written(tmp_path):
+    # iterative_robust's volume ends at the map's floor: a uniform the sidecar carries, the
+    # value the GL backend sets from the same map
+    from reliefkit.methods.iterative_robust import relief_floor
+
+    field = rk.HeightField(0.3 + 0.6 * np.random.default_rng(4).random((16, 16)))
+    out = bake(field, tmp_path / "f", methods=["iterative_robust", "pom"], scale=0.1)
+    sidecar = json.loads((out / SIDECAR).read_text())
+    floor = sidecar["methods"]["iterative_robust"]["uniforms"]["u_relief_floor"]
+    assert floor == relief_floor(field.heights) and 0.29 < floor < field.heights.min()
+    assert "u_relief_floor" not in sidecar["methods"]["pom"]["uniforms"]
+    assert gl.method_uniforms("iterative_robust", {}, field)["u_relief_floor"] == floor
+
+
 @pytest.mark.parametrize("kwargs, message", [
     ({"methods": ["nope"]}, "unknown method"),
     ({"methods": []}, "at least one method"),

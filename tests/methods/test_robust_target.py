@@ -125,12 +125,22 @@ def test_the_cells_a_step_lands_in_are_the_walks_cells(c, velocity, p0, wrap):
         assert own_exit < own_entry  # the ray is in the cell between the two, going down
 
 
-def _constant_case(n, h, theta, *, seed):
+def _constant_case(n, h, theta, *, seed, floor_at_zero=False):
     """An n² field of constant height ``h`` (a 16-bit code: the map stores it exactly), the view
-    at ``theta`` (azimuth 30°) and 512 float32-exact start points."""
-    field = rk.HeightField(np.full((n, n), h))
-    uv = (np.random.default_rng(seed).random((512, 2)) * 4096).round() / 4096
-    return field, rk.view_vector(theta, 30.0), uv
+    at ``theta`` (azimuth 30°) and 512 float32-exact start points.
+
+    ``floor_at_zero``: texel (0, 0) is 0, so the relief volume reaches down to 0 (its floor is
+    the map's lowest height), and the start points keep to [0.25, 0.6]² (their rays meet
+    only the constant height).
+    """
+    heights = np.full((n, n), h)
+    rng = np.random.default_rng(seed)
+    if floor_at_zero:
+        heights[0, 0] = 0.0
+        uv = ((0.25 + 0.35 * rng.random((512, 2))) * 4096).round() / 4096
+    else:
+        uv = (rng.random((512, 2)) * 4096).round() / 4096
+    return rk.HeightField(heights), rk.view_vector(theta, 30.0), uv
 
 
 def _tracer(backend):
@@ -147,7 +157,7 @@ def test_a_crossing_in_the_first_fetchs_cell_takes_that_fetch_alone(backend):
     # constant height just under the top, a ray that meets it in the cell of its entry point
     # stops at its first fetch (it took two before: the landing read the same quad again)
     n, h, s = 64, 63569 / 65535, 0.1
-    field, view, uv = _constant_case(n, h, 60.0, seed=3)
+    field, view, uv = _constant_case(n, h, 60.0, seed=3, floor_at_zero=True)
     hits = _tracer(backend)("iterative_robust", field, uv, view, scale=s)
     t_hit = s * h / view[2]
     assert np.allclose(hits.t, t_hit, rtol=1e-4 if backend == "gl" else 1e-9)
@@ -165,12 +175,12 @@ def test_a_crossing_in_the_first_fetchs_cell_takes_that_fetch_alone(backend):
 
 @pytest.mark.parametrize("backend", ["cpu", "gl"])
 def test_a_rest_of_the_ray_within_two_budgets_takes_no_more_fetches(backend):
-    # on a constant height a quarter up, at 45° and s = 0.1 on 64² texels, the ray's part below
-    # the surface spans 1.6 texels: the first fetch's cone lands on the surface, and at budget
-    # 1 what is left of the ray (the crossing must lie in it) is within 2·budget, so the ray
-    # stops there, within budget of the hit (it took a second fetch before); at budget 0.5 it
-    # is not, and the landing's cell gives the exact hit
-    field, view, uv = _constant_case(64, 16384 / 65535, 45.0, seed=5)
+    # on a constant height a quarter up (a volume down to 0), at 45° and s = 0.1 on 64² texels,
+    # the ray's part below the surface spans 1.6 texels: the first fetch's cone lands on the
+    # surface, and at budget 1 what is left of the ray (the crossing must lie in it) is within
+    # 2·budget, so the ray stops there, within budget of the hit (it took a second fetch
+    # before); at budget 0.5 it is not, and the landing's cell gives the exact hit
+    field, view, uv = _constant_case(64, 16384 / 65535, 45.0, seed=5, floor_at_zero=True)
     s = 0.1
     trace = _tracer(backend)
     truth = rk.trace("exact", field, uv, view, scale=s)
@@ -182,6 +192,36 @@ def test_a_rest_of_the_ray_within_two_budgets_takes_no_more_fetches(backend):
     tight = trace("iterative_robust", field, uv, view, scale=s, budget=0.5)
     assert np.all(tight.fetches <= 2) and np.mean(tight.fetches == 2) > 0.5
     assert np.mean(field.distance_texels(tight.uv, truth.uv) <= 1e-2) >= 0.99
+
+
+@pytest.mark.parametrize("backend", ["cpu", "gl"])
+@pytest.mark.parametrize("theta", [45.0, 60.0])
+def test_the_volume_ends_at_the_maps_floor(backend, theta):
+    # bricks raised to [0.5, 1] (64², s = 0.1): a ray below the map's lowest height is under
+    # the surface everywhere, so the walk down the mortar stops there (rule 1's rest, or a
+    # landing on the floor); the same map with one texel at 0 in a corner, away from the rays,
+    # has the same relief where they go but a volume down to 0 (measured: 1.21 and 2.00 mean
+    # fetches at 45° and 60° against 1.93 and 2.28, no ray more, on both backends)
+    from reliefkit.methods.iterative_robust import relief_floor
+
+    raised = 0.5 + 0.5 * rk.materials.builtin("bricks", size=64).height.heights
+    dropped = raised.copy()
+    dropped[0, 0] = 0.0
+    assert relief_floor(raised) == (round(raised.min() * 65535) - 1) / 65535
+    assert relief_floor(dropped) == 0.0
+    rng = np.random.default_rng(7)
+    uv = ((0.25 + 0.35 * rng.random((2048, 2))) * 4096).round() / 4096
+    view = rk.view_vector(theta, 30.0)
+    trace = _tracer(backend)
+    fetches = []
+    for heights in (raised, dropped):
+        field = rk.HeightField(heights)
+        truth = rk.trace("exact", field, uv, view, scale=0.1)
+        hits = trace("iterative_robust", field, uv, view, scale=0.1)
+        assert field.distance_texels(hits.uv, truth.uv).max() <= 1.0 + 1e-3
+        fetches.append(hits.fetches)
+    assert np.all(fetches[0] <= fetches[1])
+    assert fetches[0].mean() < 0.9 * fetches[1].mean()
 
 
 def test_a_failed_checks_landing_keeps_what_it_frees_ahead():

@@ -108,4 +108,12 @@ def test_threejs_renders_the_same_displacement_as_reliefkits_gl(browser, site, m
             # positions, not reliefkit's float64 rays; measured 0.98, kept as a floor
             assert share >= 0.97, shares
             continue
+        if material == "bricks" and method == "iterative_robust":
+            # a ray down the mortar stops once the rest of it, to the map's floor, spans two
+            # texels, at an estimate within a texel (rule 1 of the method): which cell it was in
+            # last, and so the estimate, moves with a 1-ulp change of V, and the albedo with it;
+            # measured 0.987 (0.991 with the volume down to 0, where these rays took a fetch
+            # more to an exact root), kept as a floor
+            assert share >= 0.98, shares
+            continue
         assert share >= SHARE, shares

@@ -330,6 +330,7 @@ def bake(
                 "params": dict(values),
                 "uniforms": {"u_scale": s, "u_ref_factor": REFERENCE_PLANES[reference],
                              "u_wrap": int(field.wrap),
+                             **registry.map_uniform_values(spec, field),
                              **{f"u_{p.name}": (int(values[p.name]) if p.type is bool
                                                 else values[p.name]) for p in spec.params}},
                 "textures": entries,

@@ -11,7 +11,8 @@ import types
 from . import registry
 from .hits import Hits, Precompute
 from .rays import REFERENCE_PLANES, Rays, make_rays, view_vector
-from .registry import Method, Param, get, is_prepared, names, prepare, register, trace
+from .registry import (Method, Param, get, is_prepared, map_uniform_values, names, prepare,
+                       register, trace)
 
 # The explicit list of method modules, in the order of DESIGN §4; each registers itself on import.
 from . import flat
@@ -49,6 +50,7 @@ __all__ = [
     "get",
     "is_prepared",
     "make_rays",
+    "map_uniform_values",
     "names",
     "prepare",
     "register",

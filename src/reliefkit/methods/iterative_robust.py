@@ -22,7 +22,12 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    clamped to within ``b`` of both ends of the rest, so that it is never more than ``b`` off
    (the middle of the rest where the tangent does not come down to the ray). A budget over a
    texel spends the part over one on the cells of 6, so the two errors add up to the budget.
-2. **Start at the top** (``H = 1``), so the first crossing met is the one nearest the eye.
+2. **Start at the top** (``H = 1``), so the first crossing met is the one nearest the eye. **The
+   volume ends at the map's floor**, one 16-bit code below its lowest height
+   (:func:`relief_floor`; the shader's uniform ``u_relief_floor``), where a ray is under the
+   surface everywhere: the spans of rule 1 and the landings of 4 end there, not at 0, so a ray
+   down a groove whose bottom is the map's lowest point (mortar, grout, engraving) stops
+   descending there.
 3. **Cone-bounded steps.** No relief lies inside the cone that stands on each texel (its own
    conservative cone, apex at the texel's height: :mod:`reliefkit.materials.conemap`). The
    fetch's quad holds four of them: the narrowest, with its apex at the interpolated surface, is
@@ -274,7 +279,7 @@ def _corner_drop(g, gap, wu, wv, mu, mv, r):
 
 @kernel
 def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
-            overrelax, bend, silhouettes, t_out, fetches, iterations, converged, hit):
+            overrelax, bend, silhouettes, floor, t_out, fetches, iterations, converged, hit):
     rows = texture.shape[0]
     cols = texture.shape[1]
     for k in prange(p0u.shape[0]):
@@ -286,14 +291,20 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         per_h = per_t * t_max  # texels per unit of H
         q = 0.0
         lift = 0.0  # the bend in units of s per unit of H²: Z(H) = H + lift·(1 − H)²
-        t_end = 0.0  # where the ray leaves the volume: its bottom on a flat surface
+        # where the ray leaves the volume: on a flat surface its bottom, the map's floor (2.)
+        t_end = s * floor / a
         bottom = True
-        span = per_h  # texels the ray crosses inside the volume
         if silhouettes:
             q = bend[k]
             lift = q * t_max * t_max / s
             t_end, bottom = volume_exit(a, s, t_max, q)
-            span = (t_max - t_end) * per_t
+            if floor > 0.0:
+                # where the bent ray comes down to the floor, where it does
+                t_floor = plane_crossing(floor, a, s, t_max, q)
+                if t_floor > -math.inf:
+                    t_end = t_floor
+                    bottom = True
+        span = (t_max - t_end) * per_t  # texels the ray crosses inside the volume
         pu = p0u[k]
         pv = p0v[k]
         du = vu[k]
@@ -357,10 +368,10 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             n_fetch += 1
             ray_h = t_b / t_max
             at_end = t_b <= t_end  # the ray is where it leaves the volume
-            if not silhouettes:
+            if at_end and bottom:
+                d = h - floor  # the bottom of the volume: under the surface by definition
+            elif not silhouettes:
                 d = h - ray_h
-            elif at_end and bottom:
-                d = h  # the bottom of the volume: under the surface by definition
             else:
                 d = h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)))
             t = t_b
@@ -501,6 +512,22 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         hit[k] = not missed
 
 
+def relief_floor(heights: np.ndarray) -> float:
+    """The bottom of the relief volume the method traces in (2.): one 16-bit code below the
+    lowest height of the map, as its R channel stores it (to the nearest code), so that a ray at
+    that height is under the surface everywhere, by at least a code (0 where the map reaches 0).
+
+    The shader reads it as the uniform ``u_relief_floor`` (0, its value where an integration
+    does not set it, is always safe: the bottom of the normalised heights).
+    """
+    code = int(np.rint(float(np.min(heights)) * 65535.0))
+    return max(code - 1, 0) / 65535.0
+
+
+def _map_uniforms(field):
+    return {"u_relief_floor": relief_floor(field.heights)}
+
+
 def _prepare(field, **params):
     cones, built = conemap.cone_map(field, "conservative")
     # height and encoded cone in 16-bit channels, as shipped; the cone rounded down (narrower)
@@ -536,8 +563,8 @@ def _kernel(field, rays, prepared, *, max_steps, budget, overrelax, silhouettes)
     converged = np.empty(n, dtype=np.bool_)
     hit = np.empty(n, dtype=np.bool_)
     _robust(frozen(texture), heights, field.wrap, frozen(p0[:, 0]), frozen(p0[:, 1]), vu, vv, vh,
-            rays.scale, max_steps, budget, overrelax, rays.bend_column(), silhouettes, t,
-            fetches, iterations, converged, hit)
+            rays.scale, max_steps, budget, overrelax, rays.bend_column(), silhouettes,
+            relief_floor(field.heights), t, fetches, iterations, converged, hit)
     if silhouettes:
         return t, fetches, iterations, converged, hit
     return t, fetches, iterations, converged
@@ -565,5 +592,6 @@ register(Method(
     kernel=_kernel,
     prepare=_prepare,
     textures=_textures,
+    map_uniforms=_map_uniforms,
     curved_silhouettes=True,
 ))

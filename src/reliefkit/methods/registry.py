@@ -74,7 +74,8 @@ class Method:
     for the flat rays; ``prepare(field, **params)``, when given, builds precomputed data once per
     height field and returns ``(data, Precompute)``; ``textures(field, data)`` gives the
     :class:`~reliefkit.materials.maps.TextureMap` s its shader samples besides the height map
-    (uploaded by the GL backend, written by ``reliefkit bake``).
+    (uploaded by the GL backend, written by ``reliefkit bake``), and ``map_uniforms(field)`` the
+    uniforms it reads that the map sets (:func:`map_uniform_values`).
     """
 
     name: str
@@ -88,6 +89,9 @@ class Method:
     shading_normal: Literal["map", "geometric"] = "map"
     prepare: Callable[..., tuple[Any, Precompute]] | None = None
     textures: Callable[[HeightField, Any], tuple[TextureMap, ...]] | None = None
+    #: ``map_uniforms(field)``: the uniforms its shader reads that the map sets (not a parameter),
+    #: ``{name: value}``; the GL backend sets them and ``reliefkit bake`` writes them
+    map_uniforms: Callable[[HeightField], dict[str, float]] | None = None
     #: the ``silhouettes`` option's default on a curved surface (off everywhere when false)
     curved_silhouettes: bool = False
 
@@ -165,6 +169,11 @@ def data_params(params: Mapping[str, Any]) -> dict[str, Any]:
 
 def _key(method: Method, field: HeightField, params: Mapping[str, Any]) -> tuple:
     return (method.name, field.content_hash, tuple(sorted(data_params(params).items())))
+
+
+def map_uniform_values(method: Method, field: HeightField) -> dict[str, float]:
+    """The uniforms ``method``'s shader reads that ``field`` sets (``{}`` for most methods)."""
+    return {} if method.map_uniforms is None else dict(method.map_uniforms(field))
 
 
 def prepared_data(method: Method, field: HeightField,

@@ -34,12 +34,17 @@ __all__ = ["CPU_ONLY", "GLUnavailableError", "context", "shader_methods", "trace
 CPU_ONLY: dict[str, str] = {}
 
 
-def method_uniforms(method_name: str, resolved: dict[str, Any]) -> dict[str, Any]:
-    """``u_<param>`` uniform values for a method's resolved parameters."""
+def method_uniforms(method_name: str, resolved: dict[str, Any],
+                    field: HeightField | None = None) -> dict[str, Any]:
+    """``u_<param>`` uniform values for a method's resolved parameters, and with ``field`` the
+    uniforms the map sets (``Method.map_uniforms``)."""
     method = registry.get(method_name)
     values = {p.name: resolved.get(p.name, p.default) for p in method.params}  # defaults fill in
-    return {f"u_{name}": (int(value) if isinstance(value, bool) else value)
-            for name, value in values.items()}
+    uniforms = {f"u_{name}": (int(value) if isinstance(value, bool) else value)
+                for name, value in values.items()}
+    if field is not None:
+        uniforms.update(registry.map_uniform_values(method, field))
+    return uniforms
 
 
 def trace(
@@ -133,7 +138,7 @@ def trace(
             gl_context.set_uniforms(prog, {name: unit})
         gl_context.set_uniforms(prog, {"u_scale": rays.scale, "u_ref_factor": rays.ref_factor,
                                        "u_wrap": int(field.wrap),
-                                       **method_uniforms(method, resolved)})
+                                       **method_uniforms(method, resolved, field)})
         fbo.use()
         fbo.viewport = (0, 0, cols, rows)
         vao.render(mode=ctx.TRIANGLES, vertices=3)

@@ -166,7 +166,7 @@ class ScenePass:
         }
         from .gl import method_uniforms
 
-        uniforms.update(method_uniforms(method, resolved))
+        uniforms.update(method_uniforms(method, resolved, field))
         self.background = scene.background
         self.colour_t = ctx.texture((width, height), 4, dtype="f4")
         self.hit_t = ctx.texture((width, height), 4, dtype="f4")

@@ -5,7 +5,8 @@
 //     1) texels, it stops where the tangent of the last patch meets it, within min(budget, 1) of
 //     both ends (6. spends the part of a budget over a texel);
 //  2. otherwise it starts at the top of the relief volume (H = 1): the first crossing met is the
-//     visible one;
+//     visible one; the volume ends at the map's floor (u_relief_floor, one 16-bit code below its
+//     lowest height), where every ray is under the surface: 1.'s spans and 4.'s landings end there;
 //  3. every step is the paper's update P += γ·d·w, H += γ·d·V.z; the narrowest of the quad's four
 //     conservative cones (each texel's own: no relief inside it) gives γ_c = c/(c·V.z + s·sin θ),
 //     the step to the cone's boundary (Kaneko's 1/V.z where the cone is wide), or, where longer,
@@ -39,6 +40,9 @@
 #include "include/cells.glsl"
 
 uniform highp usampler2D rk_cone_map;  // highp: ES has no default precision for it
+// the bottom of the relief volume (2.): one 16-bit code below the map's lowest height (set from
+// the map: reliefkit.methods.iterative_robust.relief_floor; 0, the default, is always safe)
+uniform float u_relief_floor;
 
 // how far past a cell boundary (texels along the ray) a point is taken to be in the next cell
 const float RK_NUDGE_TEXELS = 1e-3;
@@ -153,11 +157,16 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     vec2 inv_size = 1.0 / fsize;
     bool wrap = u_wrap != 0;
     float per_t = length(ray.V.xy * fsize);  // texels per unit t
-    float per_h = per_t * t_max;
 #ifdef RK_SILHOUETTES
     float lift = ray.bend * t_max * t_max / s;  // Z(H) = H + lift·(1 − H)²
     float t_end = ray.t_lo;
     bool bottom = ray.reaches_bottom;
+    if (u_relief_floor > 0.0) {
+        // where the (bent) ray comes down to the map's floor, where it does
+        float t_floor = rk_plane_crossing(ray, u_relief_floor);
+        t_end = t_floor > -1.0e38 ? t_floor : t_end;
+        bottom = bottom || t_floor > -1.0e38;
+    }
     if ((t_max - t_end) * per_t <= 2.0 * budget) {
         float h = rk_cone_map_height(ray.p0 + 0.5 * (t_end + t_max) * ray.V.xy, size, wrap);
         float t_h = rk_plane_crossing(ray, h);
@@ -168,9 +177,9 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     }
     bool missed = false;
 #else
-    float t_end = 0.0;
-    if (per_h <= 2.0 * budget) {
-        float h = rk_cone_map_height(ray.p0 + 0.5 * t_max * ray.V.xy, size, wrap);
+    float t_end = s * u_relief_floor / a;  // the map's floor (2.)
+    if ((t_max - t_end) * per_t <= 2.0 * budget) {
+        float h = rk_cone_map_height(ray.p0 + 0.5 * (t_end + t_max) * ray.V.xy, size, wrap);
         return rk_hit(s * h / a, rk_fetches - before, true);
     }
 #endif
@@ -239,9 +248,10 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float ray_h = t_b * inv_t_max;
         bool at_end = t_b <= t_end;  // the ray is where it leaves the volume
 #ifdef RK_SILHOUETTES
-        d = (at_end && bottom) ? h : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
+        d = (at_end && bottom) ? h - u_relief_floor
+                               : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
 #else
-        d = h - ray_h;
+        d = h - (at_end ? u_relief_floor : ray_h);
 #endif
         t = t_b;
         float gap = -d;
@@ -387,7 +397,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
 #ifdef RK_SILHOUETTES
         rest = bottom && t_a - t_end <= rest_t;
 #else
-        rest = t_a <= rest_t;
+        rest = t_a - t_end <= rest_t;
 #endif
         if (rest) {
             done = true;
@@ -451,6 +461,6 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     }
     return rk_hit(clamp(t, t_end, t_max), rk_fetches - before, done);
 #else
-    return rk_hit(clamp(t, 0.0, t_max), rk_fetches - before, done);
+    return rk_hit(clamp(t, t_end, t_max), rk_fetches - before, done);
 #endif
 }

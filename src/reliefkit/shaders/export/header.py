@@ -45,6 +45,13 @@ RESOURCE_NOTES: dict[str, str] = {
         "box-filtered mips: upload each level as given), values rounded up, never down, so a "
         "node is never below the relief under it. Read texel by texel at an explicit level "
         "(no filtering)."),
+    "u_relief_floor": (
+        "float: the bottom of the relief volume, in normalised height: one 16-bit code below "
+        "the lowest height of the map (reliefkit.methods.iterative_robust.relief_floor), so a "
+        "ray below it is under the surface everywhere and the method stops descending there. "
+        "Written by `reliefkit bake` into the sidecar's uniforms; 0, the value where it is not "
+        "set, is always safe (the bottom of the normalised heights), only slower on a map "
+        "whose lowest point lies above 0."),
     "u_wrap": (
         "int: 1 if the height map tiles (wrap / repeat addressing), 0 if it clamps; it must "
         "match the samplers' addressing, as the cell solve and the walk index texels by hand "

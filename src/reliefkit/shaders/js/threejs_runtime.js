@@ -180,14 +180,17 @@ export async function loadBaked(url, { renderer } = {}) {
 }
 
 /**
- * The uniforms of this method for a loaded bake: textures, u_scale, u_ref_factor, u_wrap and
- * one u_<param> per parameter (the bake's values, overridden by options.params).
+ * The uniforms of this method for a loaded bake: textures, u_scale, u_ref_factor, u_wrap, the
+ * ones the map sets (the sidecar's, e.g. u_relief_floor) and one u_<param> per parameter (the
+ * bake's values, overridden by options.params).
  */
 export function reliefUniforms(baked, options = {}) {
   const params = { ...baked.params, ...(options.params || {}) };
   const sidecar = baked.sidecar;
   const reference = options.referencePlane || sidecar.reference_plane;
+  const written = sidecar.methods[baked.method].uniforms || {};
   const uniforms = {
+    ...Object.fromEntries(Object.entries(written).map(([name, value]) => [name, { value }])),
     u_scale: { value: options.scale ?? sidecar.scale },
     u_ref_factor: { value: REFERENCE_PLANES[reference] },
     u_wrap: { value: sidecar.wrap ? 1 : 0 },
