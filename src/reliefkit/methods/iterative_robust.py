@@ -536,11 +536,11 @@ def _prepare(field, **params):
     heights = frozen(texture[..., 0])
     report = Precompute("conservative cone map", built.seconds, int(texture.size * 2),
                         built.cached)
-    return (texture, heights), report
+    return (texture, heights, relief_floor(field.heights)), report
 
 
 def _textures(field, data):
-    texture, _ = data
+    texture = data[0]
     return (TextureMap("rk_cone_map", (texture,), "unorm16", ("height", "cone ratio"),
                        "h = (texel & 0xFFFF)/65535; encoded cone G = (texel >> 16)/65535, the "
                        "texel's own conservative cone ratio c = G/(1 - G) (horizontal texture "
@@ -553,7 +553,7 @@ def _textures(field, data):
 
 
 def _kernel(field, rays, prepared, *, max_steps, budget, overrelax, silhouettes):
-    texture, heights = prepared
+    texture, heights, floor = prepared
     p0 = rays.p0
     _, _, vu, vv, vh = rays.columns()
     n = vu.shape[0]
@@ -564,7 +564,7 @@ def _kernel(field, rays, prepared, *, max_steps, budget, overrelax, silhouettes)
     hit = np.empty(n, dtype=np.bool_)
     _robust(frozen(texture), heights, field.wrap, frozen(p0[:, 0]), frozen(p0[:, 1]), vu, vv, vh,
             rays.scale, max_steps, budget, overrelax, rays.bend_column(), silhouettes,
-            relief_floor(field.heights), t, fetches, iterations, converged, hit)
+            floor, t, fetches, iterations, converged, hit)
     if silhouettes:
         return t, fetches, iterations, converged, hit
     return t, fetches, iterations, converged
