@@ -173,16 +173,40 @@ def _march(field, cones, kind, rays, seed, scale_factor=1.0):
     return int(np.count_nonzero(touched)), int(np.count_nonzero(left))
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_no_cone_is_wider_than_the_patch_at_its_apex(seed):
+    # a grid of walls (1.0) every 8 texels on a floor at 0.4: the floor texel in a corner of the
+    # grid has walls on two sides, and the patch of its corner cell rises along the diagonal at
+    # 0.6·√2 per texel, faster than toward either wall; its cone is no wider than that rise
+    # allows, where the rule on texels with the 5 % margin gave 0.95/0.6 texel per unit of
+    # height, and random steps read as iterative_robust reads the map then never graze the
+    # walls (measured: 11-18 of 3000 graze with the margin alone at those texels)
+    n = 64
+    y, x = np.mgrid[0:n, 0:n]
+    field = rk.HeightField(np.where((x % 8 == 0) | (y % 8 == 0), 1.0, 0.4))
+    cones = conemap.build_cone_map(field, "conservative")
+    inner = (x % 8 == 1) | (x % 8 == 7)
+    corners = inner & ((y % 8 == 1) | (y % 8 == 7))  # the floor's texels in the grid's corners
+    assert np.allclose(cones[corners], 1 / (0.6 * n * np.sqrt(2)), rtol=1e-6)
+    assert np.array_equal(conemap.cone_map_brute(field, "conservative")[corners], cones[corners])
+    margin_alone = cones.copy()
+    margin_alone[corners] = conemap.TEXEL_MARGIN / (0.6 * n)
+    assert _march(field, cones, "conservative", 3000, seed) == (0, 0)
+    assert _march(field, margin_alone, "conservative", 3000, seed)[0] > 5
+
+
 @pytest.mark.parametrize("name", ["smooth", "rough", "clamped"])
 def test_a_conservative_step_never_passes_through_the_solid(fields, maps, name):
     cones, _ = maps[name, "conservative"]
     touched, passed = _march(fields[name], cones, "conservative", 3000, 0)
     # the rule holds on texels; between them the bilinear surface may reach a sliver into a
-    # cone, so a step rarely grazes the solid (measured: 6-11 of 3000 steps, read as
+    # cone, so a step rarely grazes the solid (measured: 0-1 of 3000 steps, read as
     # iterative_robust reads the map) and never leaves it
-    assert passed == 0 and touched <= 15
-    # the margin is what keeps it rare: the rule's own cones graze on 35-51 steps
-    assert _march(fields[name], cones / conemap.TEXEL_MARGIN, "conservative", 3000, 0)[0] > 25
+    assert passed == 0 and touched <= 3
+    # the margin is what keeps it rare: without it (the apex bound kept) 6-8 steps graze
+    field = fields[name]
+    wider = np.minimum(cones / conemap.TEXEL_MARGIN, conemap.apex_bound(field.heights, field.wrap))
+    assert _march(field, wider, "conservative", 3000, 0)[0] > 4
     # the check can fail: cones three times as wide enter the solid on many steps
     assert _march(fields[name], cones, "conservative", 3000, 0, scale_factor=3.0)[0] > 30
 

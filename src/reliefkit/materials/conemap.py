@@ -40,9 +40,12 @@ The ``cone`` peer reads the **relaxed** map bilinearly, so there each texel keep
 cone of its 3×3 neighbourhood (the cone read anywhere in a cell is then no wider than any
 corner's). The rule itself is applied to texels; between them the bilinear surface can rise
 above a chord of a cone (a cone's surface is convex, the bilinear patch between points on it
-lies above it), so the conservative cones are narrowed by :data:`TEXEL_MARGIN` (5 %): a step
-then rarely grazes the solid (6–11 of 3000 random steps on the test fields, 35–51 without the
-margin), and never passes through it (the tests check both).
+lies above it), so the conservative cones are narrowed by :data:`TEXEL_MARGIN` (5 %), and
+none is wider than the steepest rise of the bilinear surface from its texel into its own cells
+(:func:`apex_bound`: in a concave corner the patch rises along the diagonal faster than toward
+any texel, right at the apex, where no margin helps): a step then rarely grazes the solid
+(0–1 of 3000 random steps on the test fields; 6–8 without the margin; on a grid of walls
+11–18 with the margin alone), and never passes through it (the tests check both).
 
 Both maps are cached on disk by the field's content hash.
 
@@ -87,7 +90,7 @@ RING_GROWTH = 1.25
 #: them the bilinear surface can rise above a chord of the cone (module docstring)
 TEXEL_MARGIN = 0.95
 #: bump when a rule changes, so cached maps of an older rule are not reused
-VERSION = 5
+VERSION = 6
 
 
 @device
@@ -256,9 +259,55 @@ def _build(field: HeightField, kind: Kind, progress: bool) -> np.ndarray:
         else:
             # each texel's own cone (the reader takes what a point needs, above), narrowed for
             # the bilinear surface between texels
-            cones = out * np.float32(TEXEL_MARGIN)
+            # the bilinear surface between texels, and no wider than its steepest rise from the
+            # texel into its own cells
+            cones = np.minimum(out * np.float32(TEXEL_MARGIN), apex_bound(heights, wrap))
         bar.advance()
     return cones
+
+
+def apex_bound(heights: np.ndarray, wrap: bool) -> np.ndarray:
+    """The widest cone the bilinear surface allows at each texel's apex: 1 / its steepest rise
+    from the texel into one of its four cells.
+
+    In the cell that has the texel as a corner, with the two neighbours along its edges higher
+    by ``a`` and ``b`` (per texel), the patch leaves the texel at the gradient ``(a, b)``: it
+    rises ``√(a² + b²)`` per texel in the steepest direction into the cell (``a``, ``b`` taken
+    as 0 where they fall), faster than toward any texel where the diagonal texel rises no
+    more than the two (a low texel in the corner of a wall grid: 0.85 of the step per texel
+    along the diagonal, against 0.60 toward each neighbour). A cone wider than the inverse of
+    that rise holds a sliver of the patch at its apex, which the texel-by-texel rule and the
+    5 % margin do not exclude.
+
+    Returns
+    -------
+    (H, W) float32
+        Cone ratios (horizontal texture units per unit of normalised height), ``inf`` where
+        nothing rises into any of the four cells.
+    """
+    heights = frozen(np.ascontiguousarray(heights, dtype=np.float32))
+    out = np.empty(heights.shape, dtype=np.float32)
+    _apex(heights, wrap, out)
+    return out
+
+
+@kernel
+def _apex(heights, wrap, out):
+    rows, cols = heights.shape
+    for i in prange(rows):
+        # a clamped field's edge texel repeats: nothing rises past it
+        up = _index(i - 1, rows, wrap)
+        down = _index(i + 1, rows, wrap)
+        for j in range(cols):
+            left = _index(j - 1, cols, wrap)
+            right = _index(j + 1, cols, wrap)
+            h = np.float64(heights[i, j])
+            # the steepest of the four cells' gradients at the texel: the larger rise along
+            # each axis (per uv unit) makes the steepest pair
+            rise_u = max(heights[i, left], heights[i, right], h) - h
+            rise_v = max(heights[up, j], heights[down, j], h) - h
+            steepest = math.hypot(rise_u * cols, rise_v * rows)
+            out[i, j] = 1.0 / steepest if steepest > 0.0 else math.inf
 
 
 def _check_kind(kind: str) -> None:
@@ -329,7 +378,7 @@ def cone_map_brute(field: HeightField, kind: Kind = "conservative") -> np.ndarra
     cap = RELAXED_MAX_RATIO if kind == "relaxed" else math.inf
     _brute(heights, field.wrap, kind == "relaxed", cap, out)
     if kind == "conservative":
-        return (out * TEXEL_MARGIN).astype(np.float32)
+        return np.minimum((out * TEXEL_MARGIN).astype(np.float32), apex_bound(heights, field.wrap))
     # the relaxed map's 3×3 minimum by an independent implementation
     return ndimage.minimum_filter(out, size=3, mode="wrap" if field.wrap else "nearest").astype(
         np.float32)

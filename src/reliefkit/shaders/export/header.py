@@ -62,7 +62,8 @@ RESOURCE_NOTES: dict[str, str] = {
 METHOD_RESOURCE_NOTES: dict[tuple[str, str], str] = {
     ("iterative_robust", "rk_cone_map"): (
         "the conservative cone map (no relief inside any cone; each texel keeps its own cone, "
-        "narrowed by 5 % for the bilinear surface between texels; the shader takes the "
+        "narrowed by 5 % for the bilinear surface between texels and no wider than the steepest "
+        "rise of that surface from the texel into its own cells; the shader takes the "
         "narrowest of a cell's four, and the own cone of the corner the ray heads for; "
         "reliefkit.materials.conemap), uploaded PACKED: one "
         "R32UI texel per texel, bits 0-15 = the 16-bit height code (always height), bits 16-31 "
