@@ -224,6 +224,27 @@ def test_the_volume_ends_at_the_maps_floor(backend, theta):
     assert fetches[0].mean() < 0.9 * fetches[1].mean()
 
 
+@pytest.mark.parametrize("backend", ["cpu", "gl"])
+def test_a_bent_rays_volume_reaches_zero(backend):
+    # on a curved surface (silhouettes on, a bend) the bent ray is a model of the surface, and
+    # its volume keeps its bottom at 0: the raised bricks trace as the same map with a texel at
+    # 0 far from the rays does, ray by ray; with no bend, the floor holds as on the plane
+    raised = 0.5 + 0.5 * rk.materials.builtin("bricks", size=64).height.heights
+    dropped = raised.copy()
+    dropped[0, 0] = 0.0
+    rng = np.random.default_rng(8)
+    uv = ((0.25 + 0.35 * rng.random((1024, 2))) * 4096).round() / 4096
+    view = rk.view_vector(50.0, 30.0)
+    trace = _tracer(backend)
+    for bend, same in ((0.6, True), (-0.6, True), (0.0, False)):
+        a, b = (trace("iterative_robust", rk.HeightField(heights), uv, view, scale=0.1,
+                      silhouettes=True, bend=np.full(len(uv), bend))
+                for heights in (raised, dropped))
+        assert np.array_equal(a.fetches, b.fetches) == same
+        if same:
+            assert np.array_equal(a.t, b.t)
+
+
 def test_a_failed_checks_landing_keeps_what_it_frees_ahead():
     # on hex at 85°, s = 0.05 (256², 2 patches of 32² rays), a longer step's check fails about
     # once a ray: its landing's cone step and its cell (solved, no root in it) are kept, and

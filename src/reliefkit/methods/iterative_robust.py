@@ -27,7 +27,11 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    (:func:`relief_floor`; the shader's uniform ``u_relief_floor``), where a ray is under the
    surface everywhere: the spans of rule 1 and the landings of 4 end there, not at 0, so a ray
    down a groove whose bottom is the map's lowest point (mortar, grout, engraving) stops
-   descending there.
+   descending there. Not on a bent ray (silhouettes on a curved surface, below): there the
+   bent ray is a model of the surface, and the rests the floor allows (answered within a texel
+   of the model's crossing) left no room for the model's own error (measured, ``top`` plane:
+   the pixels over a texel of the curved truth rose from 1.3 to 2.2 % on the sphere at 8
+   repeats, from 2.9 to 4.6 % at 4, for 7–10 % fewer fetches), so its volume reaches 0.
 3. **Cone-bounded steps.** No relief lies inside the cone that stands on each texel (its own
    conservative cone, apex at the texel's height: :mod:`reliefkit.materials.conemap`). The
    fetch's quad holds four of them: the narrowest, with its apex at the interpolated surface, is
@@ -292,18 +296,16 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
         q = 0.0
         lift = 0.0  # the bend in units of s per unit of H²: Z(H) = H + lift·(1 − H)²
         # where the ray leaves the volume: on a flat surface its bottom, the map's floor (2.)
+        ray_floor = floor
         t_end = s * floor / a
         bottom = True
         if silhouettes:
             q = bend[k]
             lift = q * t_max * t_max / s
-            t_end, bottom = volume_exit(a, s, t_max, q)
-            if floor > 0.0:
-                # where the bent ray comes down to the floor, where it does
-                t_floor = plane_crossing(floor, a, s, t_max, q)
-                if t_floor > -math.inf:
-                    t_end = t_floor
-                    bottom = True
+            if q != 0.0:
+                # a bent ray's volume reaches down to 0 (2.)
+                ray_floor = 0.0
+                t_end, bottom = volume_exit(a, s, t_max, q)
         span = (t_max - t_end) * per_t  # texels the ray crosses inside the volume
         pu = p0u[k]
         pv = p0v[k]
@@ -369,7 +371,7 @@ def _robust(texture, heights, wrap, p0u, p0v, vu, vv, vh, s, max_steps, budget,
             ray_h = t_b / t_max
             at_end = t_b <= t_end  # the ray is where it leaves the volume
             if at_end and bottom:
-                d = h - floor  # the bottom of the volume: under the surface by definition
+                d = h - ray_floor  # the bottom of the volume: under the surface by definition
             elif not silhouettes:
                 d = h - ray_h
             else:

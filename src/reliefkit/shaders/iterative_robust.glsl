@@ -6,7 +6,8 @@
 //     both ends (6. spends the part of a budget over a texel);
 //  2. otherwise it starts at the top of the relief volume (H = 1): the first crossing met is the
 //     visible one; the volume ends at the map's floor (u_relief_floor, one 16-bit code below its
-//     lowest height), where every ray is under the surface: 1.'s spans and 4.'s landings end there;
+//     lowest height), where every ray is under the surface: 1.'s spans and 4.'s landings end there
+//     (a bent ray's volume, silhouettes on a curved surface, reaches 0);
 //  3. every step is the paper's update P += γ·d·w, H += γ·d·V.z; the narrowest of the quad's four
 //     conservative cones (each texel's own: no relief inside it) gives γ_c = c/(c·V.z + s·sin θ),
 //     the step to the cone's boundary (Kaneko's 1/V.z where the cone is wide), or, where longer,
@@ -159,14 +160,11 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float per_t = length(ray.V.xy * fsize);  // texels per unit t
 #ifdef RK_SILHOUETTES
     float lift = ray.bend * t_max * t_max / s;  // Z(H) = H + lift·(1 − H)²
-    float t_end = ray.t_lo;
-    bool bottom = ray.reaches_bottom;
-    if (u_relief_floor > 0.0) {
-        // where the (bent) ray comes down to the map's floor, where it does
-        float t_floor = rk_plane_crossing(ray, u_relief_floor);
-        t_end = t_floor > -1.0e38 ? t_floor : t_end;
-        bottom = bottom || t_floor > -1.0e38;
-    }
+    // the straight ray's volume ends at the map's floor, a bent ray's reaches 0 (2.)
+    bool straight = ray.bend == 0.0;
+    float ray_floor = straight ? u_relief_floor : 0.0;
+    float t_end = straight ? s * u_relief_floor / a : ray.t_lo;
+    bool bottom = straight || ray.reaches_bottom;
     if ((t_max - t_end) * per_t <= 2.0 * budget) {
         float h = rk_cone_map_height(ray.p0 + 0.5 * (t_end + t_max) * ray.V.xy, size, wrap);
         float t_h = rk_plane_crossing(ray, h);
@@ -248,7 +246,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float ray_h = t_b * inv_t_max;
         bool at_end = t_b <= t_end;  // the ray is where it leaves the volume
 #ifdef RK_SILHOUETTES
-        d = (at_end && bottom) ? h - u_relief_floor
+        d = (at_end && bottom) ? h - ray_floor
                                : h - (ray_h + lift * ((1.0 - ray_h) * (1.0 - ray_h)));
 #else
         d = h - (at_end ? u_relief_floor : ray_h);
