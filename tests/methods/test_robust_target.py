@@ -125,6 +125,22 @@ def test_the_cells_a_step_lands_in_are_the_walks_cells(c, velocity, p0, wrap):
         assert own_exit < own_entry  # the ray is in the cell between the two, going down
 
 
+def _inner_uv(count, seed):
+    """``count`` float32-exact start points in [0.25, 0.6]², whose rays keep away from texel
+    (0, 0) of a small field."""
+    rng = np.random.default_rng(seed)
+    return ((0.25 + 0.35 * rng.random((count, 2))) * 4096).round() / 4096
+
+
+def _raised_bricks():
+    """Bricks (64²) raised to [0.5, 1], and the same map with texel (0, 0) at 0: the same relief
+    where the rays of :func:`_inner_uv` go, but a floor at 0."""
+    raised = 0.5 + 0.5 * rk.materials.builtin("bricks", size=64).height.heights
+    dropped = raised.copy()
+    dropped[0, 0] = 0.0
+    return raised, dropped
+
+
 def _constant_case(n, h, theta, *, seed, floor_at_zero=False):
     """An n² field of constant height ``h`` (a 16-bit code: the map stores it exactly), the view
     at ``theta`` (azimuth 30°) and 512 float32-exact start points.
@@ -134,12 +150,11 @@ def _constant_case(n, h, theta, *, seed, floor_at_zero=False):
     only the constant height).
     """
     heights = np.full((n, n), h)
-    rng = np.random.default_rng(seed)
     if floor_at_zero:
         heights[0, 0] = 0.0
-        uv = ((0.25 + 0.35 * rng.random((512, 2))) * 4096).round() / 4096
+        uv = _inner_uv(512, seed)
     else:
-        uv = (rng.random((512, 2)) * 4096).round() / 4096
+        uv = (np.random.default_rng(seed).random((512, 2)) * 4096).round() / 4096
     return rk.HeightField(heights), rk.view_vector(theta, 30.0), uv
 
 
@@ -204,13 +219,10 @@ def test_the_volume_ends_at_the_maps_floor(backend, theta):
     # fetches at 45° and 60° against 1.93 and 2.28, no ray more, on both backends)
     from reliefkit.methods.iterative_robust import relief_floor
 
-    raised = 0.5 + 0.5 * rk.materials.builtin("bricks", size=64).height.heights
-    dropped = raised.copy()
-    dropped[0, 0] = 0.0
+    raised, dropped = _raised_bricks()
     assert relief_floor(raised) == (round(raised.min() * 65535) - 1) / 65535
     assert relief_floor(dropped) == 0.0
-    rng = np.random.default_rng(7)
-    uv = ((0.25 + 0.35 * rng.random((2048, 2))) * 4096).round() / 4096
+    uv = _inner_uv(2048, 7)
     view = rk.view_vector(theta, 30.0)
     trace = _tracer(backend)
     fetches = []
@@ -229,11 +241,8 @@ def test_a_bent_rays_volume_reaches_zero(backend):
     # on a curved surface (silhouettes on, a bend) the bent ray is a model of the surface, and
     # its volume keeps its bottom at 0: the raised bricks trace as the same map with a texel at
     # 0 far from the rays does, ray by ray; with no bend, the floor holds as on the plane
-    raised = 0.5 + 0.5 * rk.materials.builtin("bricks", size=64).height.heights
-    dropped = raised.copy()
-    dropped[0, 0] = 0.0
-    rng = np.random.default_rng(8)
-    uv = ((0.25 + 0.35 * rng.random((1024, 2))) * 4096).round() / 4096
+    raised, dropped = _raised_bricks()
+    uv = _inner_uv(1024, 8)
     view = rk.view_vector(50.0, 30.0)
     trace = _tracer(backend)
     for bend, same in ((0.6, True), (-0.6, True), (0.0, False)):

@@ -31,7 +31,7 @@ lies in, on which the ray's gap is a quadratic in t, solved in closed form.
    bent ray is a model of the surface, and the rests the floor allows (answered within a texel
    of the model's crossing) left no room for the model's own error (measured, ``top`` plane:
    the pixels over a texel of the curved truth rose from 1.3 to 2.2 % on the sphere at 8
-   repeats, from 2.9 to 4.6 % at 4, for 7–10 % fewer fetches), so its volume reaches 0.
+   repeats, from 2.9 to 4.6 % at 4, for 6–11 % fewer fetches), so its volume reaches 0.
 3. **Cone-bounded steps.** No relief lies inside the cone that stands on each texel (its own
    conservative cone, apex at the texel's height: :mod:`reliefkit.materials.conemap`). The
    fetch's quad holds four of them: the narrowest, with its apex at the interpolated surface, is
