@@ -2,7 +2,7 @@
 PY      ?= python3
 VENV    := .venv
 BIN     := $(VENV)/bin
-APT_PKGS := libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri glslang-tools spirv-tools spirv-cross xvfb xauth chromium chromium-driver
+APT_PKGS := libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri glslang-tools spirv-tools spirv-cross xvfb xauth chromium chromium-driver valgrind
 
 # the npm packages, pinned in package-lock.json: three.js and the PNG decoder (`reliefkit web`,
 # the three.js export and its browser tests), naga-wasm (the WGSL export)

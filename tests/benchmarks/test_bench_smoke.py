@@ -204,3 +204,24 @@ def test_frame_benchmark_against_a_peer_and_itself(tmp_path):
 def test_frame_benchmark_refuses_bad_arguments(tmp_path, args):
     done = _run("bench_gl.py", "--method", "pom", *args, cwd=tmp_path)
     assert done.returncode == 2 and "Traceback" not in done.stderr
+
+
+def test_instruction_benchmark_counts_a_frame(tmp_path):
+    out = tmp_path / "instructions.json"
+    done = _run("bench_gl_instructions.py", "--size", "16x8", "--method", "pom", "--frames", "1",
+                "--json", str(out), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "no trace" in done.stdout
+    rows = {row["pass"]: row for row in json.loads(out.read_text())["rows"]}
+    assert set(rows) == {"pom", "no trace"}
+    pom, base = rows["pom"], rows["no trace"]
+    # pom's layers are code the frame runs over the pass without a trace, and fetches it makes
+    assert pom["instructions"] > base["instructions"] > 0
+    assert pom["trace_instructions"] > 0 and pom["trace_ratio"] == 1.0 and pom["ratio"] == 1.0
+    assert pom["mean_fetches"] >= 1 and base["mean_fetches"] == 0
+
+
+@pytest.mark.parametrize("args", [["--size", "16by8"], ["--method", "nope"], ["--frames", "0"]])
+def test_instruction_benchmark_refuses_bad_arguments(tmp_path, args):
+    done = _run("bench_gl_instructions.py", *args, cwd=tmp_path)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
