@@ -14,7 +14,7 @@ one that makes no fetch (``no trace``): a row's "trace" column is its count over
 the part of the frame the method's trace costs.
 
     .venv/bin/python benchmarks/bench_gl_instructions.py --size 960x540 --view 70 \
-        --method iterative_robust --method pom        # bricks; about two minutes a row
+        --method iterative_robust --method pom   # bricks: a minute or so a pass, one a core
 
 Needs ``valgrind`` (which has ``callgrind_control``) and Mesa's llvmpipe.
 """
