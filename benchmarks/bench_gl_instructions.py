@@ -162,6 +162,8 @@ def main(argv=None) -> int:
         parser.error(f"--size must be WxH, got {args.size!r}")
     if width < 1 or height < 1 or args.frames < 1 or args.texture_size < 2:
         parser.error("--size, --frames and --texture-size must be positive")
+    if args.json and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
+        parser.error(f"--json: no directory for {args.json!r}")
     methods = args.method or ["iterative_robust", args.versus]
     known = shader_methods()
     for name in [*methods, args.versus]:

@@ -221,7 +221,8 @@ def test_instruction_benchmark_counts_a_frame(tmp_path):
     assert pom["mean_fetches"] >= 1 and base["mean_fetches"] == 0
 
 
-@pytest.mark.parametrize("args", [["--size", "16by8"], ["--method", "nope"], ["--frames", "0"]])
+@pytest.mark.parametrize("args", [["--size", "16by8"], ["--method", "nope"], ["--frames", "0"],
+                                  ["--json", "no/such/dir/out.json"]])
 def test_instruction_benchmark_refuses_bad_arguments(tmp_path, args):
     done = _run("bench_gl_instructions.py", *args, cwd=tmp_path)
     assert done.returncode == 2 and "Traceback" not in done.stderr
