@@ -32,13 +32,13 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 NO_TRACE = "no trace"
-FETCH_ONLY_GLUE = "#define RK_TRACE(ray) rk_fetch_only(ray)\n"
 
 
 def child(spec: dict) -> int:
     """Draw one pass under valgrind: a compiling draw, "ready", the counted draws, "done"."""
     import numpy as np
 
+    from bench_gl import FETCH_ONLY_GLUE  # the timed benchmark's baseline, beside this file
     from reliefkit import methods as registry
     from reliefkit.materials.builtin import builtin
     from reliefkit.render.gl_render import ScenePass
@@ -196,11 +196,11 @@ def main(argv=None) -> int:
             return 2
     by_name = {row["pass"]: row for row in rows}
     base = by_name[NO_TRACE]["instructions"]
-    versus = by_name[args.versus]
+    versus = by_name[args.versus]["instructions"]
+    trace_versus = versus - base
     for row in rows:
         row["trace_instructions"] = row["instructions"] - base
-        row["ratio"] = row["instructions"] / versus["instructions"]
-        trace_versus = versus["instructions"] - base
+        row["ratio"] = row["instructions"] / versus
         row["trace_ratio"] = row["trace_instructions"] / trace_versus if trace_versus > 0 else None
     table = Table(title=f"GL frame, instructions (valgrind), {width}x{height}, {args.material} "
                         f"{args.texture_size}², θ = {args.view:g}°, {renderer}")
