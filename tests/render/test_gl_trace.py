@@ -228,3 +228,29 @@ def test_a_gathered_cell_is_the_four_fetched_texels(monkeypatch, method, address
     four = gl.trace(method, field, uv, view, scale=0.1)
     assert np.array_equal(gathered.t, four.t)
     assert np.array_equal(gathered.fetches, four.fetches)
+
+
+@pytest.mark.parametrize("method", ["exact", "maxmip", "qdm", "iterative_robust"])
+@pytest.mark.parametrize("addressing", ["wrap", "clamp"])
+def test_the_addressing_built_in_traces_as_the_uniform_says(monkeypatch, method, addressing):
+    # the runtime builds each program for its field's addressing (RK_WRAP), folding the other
+    # addressing's tests away; an exported shader reads it from u_wrap: the hits are the same
+    from reliefkit.render import gl_context
+
+    field = bumps(addressing=addressing)
+    uv, view = rays(count_side=16, theta=(40.0, 70.0, 84.0), seed=7)
+    uv = uv * 1.4 - 0.2  # rays that start beyond the edges
+    built_in = gl.trace(method, field, uv, view, scale=0.1)
+    program = gl_context.program
+    seen = []
+
+    def uniform(fragment, method_name, defines=None, **kwargs):
+        seen.append((defines or {}).get("RK_WRAP"))
+        rest = {k: v for k, v in (defines or {}).items() if k != "RK_WRAP"}
+        return program(fragment, method_name, rest, **kwargs)
+
+    monkeypatch.setattr(gl_context, "program", uniform)
+    from_uniform = gl.trace(method, field, uv, view, scale=0.1)
+    assert seen == [int(addressing == "wrap")]
+    assert np.array_equal(built_in.t, from_uniform.t)
+    assert np.array_equal(built_in.fetches, from_uniform.fetches)

@@ -123,7 +123,7 @@ def trace(
 
     ctx = context()
     prog = gl_context.program("passes/trace.frag", method,
-                              {"RK_LOD0": True,
+                              {"RK_LOD0": True, "RK_WRAP": int(field.wrap),
                                "RK_SILHOUETTES": bool(resolved.get("silhouettes", False))})
     textures, precompute = method_textures(spec, field, resolved, height_format, maps)
     uv_tex = gl_context.float_texture(uv_grid.reshape(rows, cols, 2))

@@ -90,9 +90,15 @@ def _pixel_inputs(rays, shape: tuple[int, int], uv_mesh: np.ndarray,
 
 
 def pass_defines(mipmaps: bool, fade_lod: tuple[float, float] | None,
-                 silhouettes: bool = False) -> dict[str, Any]:
-    """The ``#define``s of the scene pass's program."""
+                 silhouettes: bool = False, wrap: bool | None = None) -> dict[str, Any]:
+    """The ``#define``s of the scene pass's program (``wrap``: the field's addressing, built in).
+
+    A program built for a field's addressing (``RK_WRAP``) folds the tests of the other one
+    away: the frame costs less, and a field of the other addressing gets its own program.
+    """
     defines: dict[str, Any] = {"RK_MAX_LIGHTS": MAX_LIGHTS}
+    if wrap is not None:
+        defines["RK_WRAP"] = int(bool(wrap))
     if not mipmaps:
         defines["RK_LOD0"] = True
     if fade_lod is not None:
@@ -138,7 +144,8 @@ class ScenePass:
         field = material.height
         spec = registry.get(method)
         prog = gl_context.program("passes/render.frag", shader or method,
-                                  pass_defines(mipmaps, fade_lod, silhouettes), glue=trace_glue)
+                                  pass_defines(mipmaps, fade_lod, silhouettes, field.wrap),
+                                  glue=trace_glue)
         textures, _ = method_textures(spec, field, resolved, height_format)
         geometric = spec.shading_normal == "geometric"
         normals = np.zeros((1, 1, 3), np.float32) if geometric else material.normal_map(scale)
@@ -288,7 +295,8 @@ def render_gl(
     report = registry.prepare(method, material.height, **resolved)
     tic = time.perf_counter()
     gl_context.program("passes/render.frag", method,
-                       pass_defines(mipmaps, fade_lod, bool(resolved.get("silhouettes", False))))
+                       pass_defines(mipmaps, fade_lod, bool(resolved.get("silhouettes", False)),
+                                    material.height.wrap))
     compile_seconds = time.perf_counter() - tic
     frame = run_pass(scene, material, method, resolved, scale=s, reference=reference,
                      shadows=mode, shadow_steps=int(shadow_steps), penumbra=float(penumbra),

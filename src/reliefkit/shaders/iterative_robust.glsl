@@ -72,8 +72,16 @@ void rk_cone_quad(float ci, float cj, ivec2 size, vec2 inv_size, bool wrap, out 
                     texelFetch(rk_cone_map, ivec2(j1, i0), 0).r,
                     texelFetch(rk_cone_map, ivec2(j0, i0), 0).r);
 #endif
-    hs = vec4(q & 0xFFFFu);
-    cs = vec4(q >> 16u);
+    // through int: 16-bit codes convert exactly, and a SIMD CPU converts signed ints in one
+    // instruction (unsigned in several)
+    hs = vec4(ivec4(q & 0xFFFFu));
+    cs = vec4(ivec4(q >> 16u));
+}
+
+// The corner of a quad at its upper texel along i (upper_i: i1, else i0) and along j, by selects.
+float rk_quad_corner(vec4 v, bool upper_i, bool upper_j) {
+    vec2 row = upper_i ? v.xy : v.wz;  // (j0, j1) of row i1, else of row i0
+    return upper_j ? row.y : row.x;
 }
 
 // The bilinear value of a quad at the point (px, py) of its cell (the CPU's bilinear_rg).
@@ -86,8 +94,10 @@ float rk_quad_bilinear(vec4 v, float px, float py) {
 // coordinate (u·n − 0.5) of the ray's point, its cell floor(x) clamped to [lo, hi] (−1 and n − 1
 // on a clamped field, where those cells reach to infinity); the ray, going down, leaves cell c
 // at t = c·k + exit_at and enters it at t = c·k + entry_at (k = 1/(n·V), rk_cell_exit's
-// boundaries), never (∓3e38) from the cell `never_exit` (`never_entry`).
+// boundaries), never (∓3e38) from the cell `never_exit` (`never_entry`). A tiling field (`wrap`)
+// has no such cells: where the program is built for its field (RK_WRAP), those tests fold away.
 struct RkAxis {
+    bool wrap;
     float rate;
     float base;
     float lo;
@@ -103,6 +113,7 @@ RkAxis rk_axis(float p0, float velocity, int n, bool wrap, float t_max) {
     int step = rk_axis_step(velocity, n, t_max);
     float fn = float(n);
     RkAxis axis;
+    axis.wrap = wrap;
     axis.rate = velocity * fn;
     axis.base = p0 * fn - 0.5;
     axis.lo = wrap ? -3.0e38 : -1.0;
@@ -118,16 +129,20 @@ RkAxis rk_axis(float p0, float velocity, int n, bool wrap, float t_max) {
     return axis;
 }
 
+float rk_axis_clamp(RkAxis axis, float c) {
+    return axis.wrap ? c : clamp(c, axis.lo, axis.hi);
+}
+
 float rk_axis_cell(RkAxis axis, float t) {
-    return clamp(floor(t * axis.rate + axis.base), axis.lo, axis.hi);
+    return rk_axis_clamp(axis, floor(t * axis.rate + axis.base));
 }
 
 float rk_axis_exit(RkAxis axis, float c) {
-    return c == axis.never_exit ? -3.0e38 : c * axis.k + axis.exit_at;
+    return (!axis.wrap && c == axis.never_exit) ? -3.0e38 : c * axis.k + axis.exit_at;
 }
 
 float rk_axis_entry(RkAxis axis, float c) {
-    return c == axis.never_entry ? 3.0e38 : c * axis.k + axis.entry_at;
+    return (!axis.wrap && c == axis.never_entry) ? 3.0e38 : c * axis.k + axis.entry_at;
 }
 
 // The bilinear height at uv p (one quad read): rule 1's single fetch.
@@ -162,7 +177,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     ivec2 size = textureSize(rk_cone_map, 0);
     vec2 fsize = vec2(size);
     vec2 inv_size = 1.0 / fsize;
-    bool wrap = u_wrap != 0;
+    bool wrap = RK_FIELD_WRAPS;
     float per_t = length(ray.V.xy * fsize);  // texels per unit t
 #ifdef RK_SILHOUETTES
     float lift = ray.bend * t_max * t_max / s;  // Z(H) = H + lift·(1 − H)²
@@ -190,16 +205,16 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     // the cells along each axis (rk_axis)
     RkAxis ax = rk_axis(ray.p0.x, ray.V.x, size.x, wrap, t_max);
     RkAxis ay = rk_axis(ray.p0.y, ray.V.y, size.y, wrap, t_max);
-    // 3.: the corner of each cell the ray heads for (its texel in the quad's order, its offset in
-    // the cell, the cells where it lies on a clamped field), and the ray's uv travel per unit of H
-    // down (|m| = r)
-    float kj = ray.V.x < 0.0 ? 1.0 : 0.0;
-    float ki = ray.V.y < 0.0 ? 1.0 : 0.0;
-    vec4 ahead = vec4(ki * (1.0 - kj), ki * kj, (1.0 - ki) * kj, (1.0 - ki) * (1.0 - kj));
+    // 3.: the corner of each cell the ray heads for (ahead_i, ahead_j: whether it is the cell's
+    // upper texel along i, along j; its offset in the cell; the cells where it lies on a clamped
+    // field), and the ray's uv travel per unit of H down (|m| = r)
+    bool ahead_j = ray.V.x < 0.0;
+    bool ahead_i = ray.V.y < 0.0;
+    float kj = ahead_j ? 1.0 : 0.0;
+    float ki = ahead_i ? 1.0 : 0.0;
     vec2 corner_lo = wrap ? vec2(-3.0e38) : vec2(-kj, -ki);
     vec2 corner_hi = wrap ? vec2(3.0e38) : fsize - 1.0 - vec2(kj, ki);
     // 5.: the corner across the cell from it, the one the ray comes from
-    vec4 behind = ahead.zwxy;
     vec2 behind_lo = wrap ? vec2(-3.0e38) : vec2(kj, ki) - 1.0;
     vec2 behind_hi = wrap ? vec2(3.0e38) : fsize - 2.0 + vec2(kj, ki);
     vec2 m = t_max * ray.V.xy;
@@ -237,8 +252,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     for (int n = 0; n < max_steps; ++n) {
         float x = t_b * ax.rate + ax.base;
         float y = t_b * ay.rate + ay.base;
-        float cj = clamp(floor(x), ax.lo, ax.hi);
-        float ci = clamp(floor(y), ay.lo, ay.hi);
+        float cj = rk_axis_clamp(ax, floor(x));
+        float ci = rk_axis_clamp(ay, floor(y));
         vec4 hs;
         vec4 cs;
         rk_cone_quad(ci, cj, size, inv_size, wrap, hs, cs);
@@ -274,8 +289,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         // ... or, where longer, the step in the own cone of the cell's corner ahead (flat or
         // convex: the bent ray lies above the straight one from the point): the drop at which
         // |w − δ·m|² = c_k²·(g_k − δ)², a quadratic in δ scaled by (1 − G_k)²
-        float g_k = dot(cs, ahead) * (1.0 / 65535.0);
-        float gap_k = gap + h - dot(hs, ahead) * (1.0 / 65535.0);
+        float g_k = rk_quad_corner(cs, ahead_i, ahead_j) * (1.0 / 65535.0);
+        float gap_k = gap + h - rk_quad_corner(hs, ahead_i, ahead_j) * (1.0 / 65535.0);
         vec2 w_k = vec2(px - kj, py - ki) * inv_size;  // the point's offset from the corner
         float k2 = (1.0 - g_k) * (1.0 - g_k);
         float gg = g_k * g_k;
@@ -287,8 +302,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float num = qb >= 0.0 ? -2.0 * qc : root - qb;
         float den = qb >= 0.0 ? qb + root : 2.0 * qa;
         bool corner = gap_k > 0.0 && qc < 0.0 && den > 0.0
-                      && all(greaterThanEqual(vec2(cj, ci), corner_lo))
-                      && all(lessThanEqual(vec2(cj, ci), corner_hi));
+                      && (wrap || (all(greaterThanEqual(vec2(cj, ci), corner_lo))
+                                   && all(lessThanEqual(vec2(cj, ci), corner_hi))));
 #ifdef RK_SILHOUETTES
         corner = corner && lift >= 0.0;
 #endif
@@ -310,16 +325,17 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
             if (failed) {
                 // ... or by the own cone of the cell's corner behind it (the one the ray comes
                 // from): a segment whose two ends lie in a cone lies in it
-                float g_b = dot(cs, behind) * (1.0 / 65535.0);
-                float gap_b = h - dot(hs, behind) * (1.0 / 65535.0) - d;
+                float g_b = rk_quad_corner(cs, !ahead_i, !ahead_j) * (1.0 / 65535.0);
+                float gap_b = h - rk_quad_corner(hs, !ahead_i, !ahead_j) * (1.0 / 65535.0) - d;
                 vec2 w_b = vec2(px - (1.0 - kj), py - (1.0 - ki)) * inv_size;
                 vec2 w_a = w_b + u * m;
                 float k_b = (1.0 - g_b) * (1.0 - g_b);
                 float gg_b = g_b * g_b;
                 bool behind_covers = gap_b > 0.0 && k_b * dot(w_b, w_b) < gg_b * gap_b * gap_b
                                      && k_b * dot(w_a, w_a) < gg_b * (gap_b + u) * (gap_b + u)
-                                     && all(greaterThanEqual(vec2(cj, ci), behind_lo))
-                                     && all(lessThanEqual(vec2(cj, ci), behind_hi));
+                                     && (wrap || (all(greaterThanEqual(vec2(cj, ci), behind_lo))
+                                                  && all(lessThanEqual(vec2(cj, ci),
+                                                                       behind_hi))));
 #ifdef RK_SILHOUETTES
                 behind_covers = behind_covers && lift == 0.0;
 #endif

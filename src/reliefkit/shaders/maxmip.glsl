@@ -15,7 +15,7 @@
 
 #ifdef RK_SILHOUETTES
 RkHit rk_bent_maxmip(RkRay ray, int max_iterations) {
-    bool wrap = u_wrap != 0;
+    bool wrap = RK_FIELD_WRAPS;
     ivec2 base = textureSize(rk_max_mip, 0);
     float t_max = ray.t_max;
     float t_end = ray.t_lo;
@@ -83,7 +83,7 @@ RkHit rk_maxmip(RkRay ray, int max_iterations, bool silhouettes) {
         return rk_bent_maxmip(ray, max_iterations);
     }
 #endif
-    bool wrap = u_wrap != 0;
+    bool wrap = RK_FIELD_WRAPS;
     ivec2 base = textureSize(rk_max_mip, 0);
     float s = ray.s;
     float vh = ray.V.z;

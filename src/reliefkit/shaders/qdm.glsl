@@ -16,7 +16,7 @@
 
 #ifdef RK_SILHOUETTES
 RkHit rk_bent_qdm(RkRay ray, int max_iterations, int refinement_steps) {
-    bool wrap = u_wrap != 0;
+    bool wrap = RK_FIELD_WRAPS;
     ivec2 base = textureSize(rk_max_mip, 0);
     float s = ray.s;
     float t_max = ray.t_max;
@@ -86,7 +86,7 @@ RkHit rk_qdm(RkRay ray, int max_iterations, int refinement_steps, bool silhouett
         return rk_bent_qdm(ray, max_iterations, refinement_steps);
     }
 #endif
-    bool wrap = u_wrap != 0;
+    bool wrap = RK_FIELD_WRAPS;
     ivec2 base = textureSize(rk_max_mip, 0);
     float s = ray.s;
     float vh = ray.V.z;

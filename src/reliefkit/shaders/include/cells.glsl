@@ -26,6 +26,13 @@
 #endif
 
 uniform int u_wrap;                 // 1: the field tiles (REPEAT), 0: it clamps to the edge
+// the field's addressing where the program is built for one (RK_WRAP 1 or 0, as reliefkit's
+// runtime defines it): a constant, so the tests of the other addressing fold away; else u_wrap
+#ifdef RK_WRAP
+#define RK_FIELD_WRAPS (RK_WRAP != 0)
+#else
+#define RK_FIELD_WRAPS (u_wrap != 0)
+#endif
 
 const float RK_STATIONARY_CELLS = 1e-9;
 

@@ -30,7 +30,7 @@ float rk_walk(RkRay ray, bool use_pyramid, float t_start, int start_level, out i
     ivec2 size = textureSize(rk_height_map, 0);
     int rows = size.y;
     int cols = size.x;
-    bool wrap = u_wrap != 0;  // texelFetch ignores the sampler's addressing: index by hand
+    bool wrap = RK_FIELD_WRAPS;  // texelFetch ignores the sampler's addressing: index by hand
     float s = ray.s;
     vec3 V = ray.V;
     float t_max = ray.t_max;

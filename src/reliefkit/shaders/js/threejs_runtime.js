@@ -180,6 +180,15 @@ export async function loadBaked(url, { renderer } = {}) {
 }
 
 /**
+ * The #defines of this method's program for a loaded bake: RK_WRAP, the map's addressing built in
+ * (1: it tiles, 0: it clamps), so the tests of the other addressing fold away; the program then
+ * ignores u_wrap. A bake of the other addressing needs its own program (three keys it by these).
+ */
+export function reliefDefines(baked) {
+  return { RK_WRAP: baked.sidecar.wrap ? 1 : 0 };
+}
+
+/**
  * The uniforms of this method for a loaded bake: textures, u_scale, u_ref_factor, u_wrap, the
  * ones the map sets (the sidecar's, e.g. u_relief_floor) and one u_<param> per parameter (the
  * bake's values, overridden by options.params).
@@ -324,7 +333,7 @@ export function createReliefMaterial(baked, options = {}) {
   return new THREE.ShaderMaterial({
     name: `reliefkit-${METHOD.name}`,
     uniforms,
-    defines: { USE_TANGENT: '' },
+    defines: { USE_TANGENT: '', ...reliefDefines(baked) },
     vertexShader: VERTEX,
     fragmentShader: `${reliefGlsl()}\n${FRAGMENT}`,
   });
@@ -383,7 +392,9 @@ ${reliefGlsl()}`)
     }
     shader.fragmentShader = fragment;
   };
-  material.customProgramCacheKey = () => `reliefkit-${METHOD.name}`;
+  material.defines = { ...(material.defines || {}), ...reliefDefines(baked) };
+  const key = `reliefkit-${METHOD.name}-wrap${reliefDefines(baked).RK_WRAP}`;
+  material.customProgramCacheKey = () => key;
   material.needsUpdate = true;
   return material;
 }
