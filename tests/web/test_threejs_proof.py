@@ -67,7 +67,8 @@ def site(tmp_path_factory):
     server.server_close()
 
 
-def _browser_render(browser, url: str, method: str, bake_dir: str, scene) -> np.ndarray:
+def _browser_render(browser, url: str, method: str, bake_dir: str,
+                    scene) -> tuple[np.ndarray, dict]:
     camera, plane = scene.camera, scene.surface
     view = {"position": camera.position, "target": camera.target, "up": camera.up,
             "fov": camera.fov, "width": camera.width, "height": camera.height,
@@ -79,7 +80,8 @@ def _browser_render(browser, url: str, method: str, bake_dir: str, scene) -> np.
         time.sleep(0.2)
     assert "error" not in result, result.get("error")
     data = base64.b64decode(result["png"].split(",", 1)[1])
-    return np.asarray(Image.open(io.BytesIO(data)).convert("RGB")).astype(np.int64)
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGB")).astype(np.int64), \
+        result["defines"]
 
 
 @pytest.mark.parametrize("material, theta", [("tiles", 45.0), ("bricks", 45.0)])
@@ -96,7 +98,9 @@ def test_threejs_renders_the_same_displacement_as_reliefkits_gl(browser, site, m
         covered = reference.mask
         expected = np.rint(linear_to_srgb(sample_rgb(baked.albedo, reference.uv[covered]))
                            * 255).astype(np.int64)
-        got = _browser_render(browser, url, method, material, scene)
+        got, defines = _browser_render(browser, url, method, material, scene)
+        # the program is built for the bake's addressing, as reliefkit's runtime builds its own
+        assert defines["RK_WRAP"] == int(baked.material().height.wrap)
         error = np.abs(got[covered] - expected).max(axis=-1)
         shares[method] = float(np.mean(error <= LEVELS))
         assert covered.mean() > 0.9  # the plane fills the frame
