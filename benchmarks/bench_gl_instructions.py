@@ -35,7 +35,11 @@ NO_TRACE = "no trace"
 
 
 def child(spec: dict) -> int:
-    """Draw one pass under valgrind: a compiling draw, "ready", the counted draws, "done"."""
+    """Draw one pass under valgrind: a compiling draw, "ready", the counted draws, "done".
+
+    Each word waits for a line on stdin before going on, so the count, switched on after "ready"
+    and off after "done", holds the draws and nothing the child does after them.
+    """
     import numpy as np
 
     from bench_gl import FETCH_ONLY_GLUE  # the timed benchmark's baseline, beside this file
@@ -66,6 +70,7 @@ def child(spec: dict) -> int:
             scene_pass.draw()
             scene_pass.ctx.finish()
         print("done", flush=True)
+        sys.stdin.readline()  # idle until the count is off: what follows is not the frame's
         frame = scene_pass.read()
         covered = frame.extra[..., 3] > 0.5
         fetches = frame.hit[..., 1][covered]
@@ -116,8 +121,10 @@ def count(spec: dict) -> dict:
         proc.stdin.flush()
         expect("done")
         control("off")
+        proc.stdin.write("go\n")  # on to the fetches
+        proc.stdin.flush()
         stats = json.loads(expect(""))
-        proc.stdin.write("go\n")
+        proc.stdin.write("go\n")  # and to the end
         proc.stdin.flush()
         _, err = proc.communicate(timeout=600)
     finally:
