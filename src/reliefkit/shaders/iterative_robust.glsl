@@ -230,6 +230,11 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     // of a ray that needs no fetch
     float rest_budget = min(budget, 1.0);
     float rest_t = 2.0 * rest_budget * t_texel;
+    // the uniforms the loop needs, read before it (the loop counts max_steps down, and the longer
+    // step's factor is taken at least 1, the parameter's minimum): a SIMD CPU's shader reads a
+    // uniform inside divergent control flow lane by lane, every step (on llvmpipe, 5 % of the
+    // bricks frame at 70°)
+    float over = max(overrelax, 1.0);
     float t_b = t_max;     // the point fetched next
     float t_a = t_max;     // the ray is free of crossings on [t_a, t_max]
     float t_exit = t_max;  // the landing after a cone step (4., 6.), and the way back (5.)
@@ -249,7 +254,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float lo = 0.0;
     vec3 poly = vec3(0.0);
     float t_hi = t_max;
-    for (int n = 0; n < max_steps; ++n) {
+    for (int left = max_steps; left > 0; --left) {
         float x = t_b * ax.rate + ax.base;
         float y = t_b * ay.rate + ay.base;
         float cj = rk_axis_clamp(ax, floor(x));
@@ -445,7 +450,7 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         bool wide = drop_c >= reach_h;
         creeping = creeping && !wide;
         bool near = gap <= reach_h;
-        float drop = max(min(overrelax * drop_c, drop_c + reach_h), drop_c + floor_h);
+        float drop = max(min(over * drop_c, drop_c + reach_h), drop_c + floor_h);
         float t_long = t_p - drop * t_max;
         longer = c_step < 1.0 && t_long < t_exit && (wide || (near && !creeping));
         t_b = longer ? max(t_long, t_end) : t_exit;
