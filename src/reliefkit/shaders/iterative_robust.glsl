@@ -316,38 +316,32 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
         float c_step = drop_k > drop_c ? g_k : c;  // the cone the step is taken in
         drop_c = max(drop_c, drop_k);
         bool covered = longer && d < 0.0;
-        bool failed = false;
-        if (covered) {
-            // 5. above the surface after a longer step: covered back to t_a by the landing's
-            // cone, or the check failed (back to the cone step's landing, below)
-            float u = (t_a - t_b) * inv_t_max;
+        // 5. above the surface after a longer step: covered back to t_a by the landing's cone,
+        // or by the own cone of the cell's corner behind it (the one the ray comes from: a
+        // segment whose two ends lie in a cone lies in it), or the check failed (back to the
+        // cone step's landing, below); straight-line code, no branch to mask
+        float u = (t_a - t_b) * inv_t_max;
 #ifdef RK_SILHOUETTES
-            float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u;
+        float rise = 1.0 - 2.0 * lift * (1.0 - ray_h) + min(lift, 0.0) * u;
 #else
-            float rise = 1.0;
+        float rise = 1.0;
 #endif
-            failed = !(c * (u * rise - d) > u * r * (1.0 - c));
-            if (failed) {
-                // ... or by the own cone of the cell's corner behind it (the one the ray comes
-                // from): a segment whose two ends lie in a cone lies in it
-                float g_b = rk_quad_corner(cs, !ahead_i, !ahead_j) * (1.0 / 65535.0);
-                float gap_b = h - rk_quad_corner(hs, !ahead_i, !ahead_j) * (1.0 / 65535.0) - d;
-                vec2 w_b = vec2(px - (1.0 - kj), py - (1.0 - ki)) * inv_size;
-                vec2 w_a = w_b + u * m;
-                float k_b = (1.0 - g_b) * (1.0 - g_b);
-                float gg_b = g_b * g_b;
-                bool behind_covers = gap_b > 0.0 && k_b * dot(w_b, w_b) < gg_b * gap_b * gap_b
-                                     && k_b * dot(w_a, w_a) < gg_b * (gap_b + u) * (gap_b + u)
-                                     && (wrap || (all(greaterThanEqual(vec2(cj, ci), behind_lo))
-                                                  && all(lessThanEqual(vec2(cj, ci),
-                                                                       behind_hi))));
+        bool own_covers = c * (u * rise - d) > u * r * (1.0 - c);
+        float g_b = rk_quad_corner(cs, !ahead_i, !ahead_j) * (1.0 / 65535.0);
+        float gap_b = h - rk_quad_corner(hs, !ahead_i, !ahead_j) * (1.0 / 65535.0) - d;
+        vec2 w_b = vec2(px - (1.0 - kj), py - (1.0 - ki)) * inv_size;
+        vec2 w_a = w_b + u * m;
+        float k_b = (1.0 - g_b) * (1.0 - g_b);
+        float gg_b = g_b * g_b;
+        bool behind_covers = gap_b > 0.0 && k_b * dot(w_b, w_b) < gg_b * gap_b * gap_b
+                             && k_b * dot(w_a, w_a) < gg_b * (gap_b + u) * (gap_b + u)
+                             && (wrap || (all(greaterThanEqual(vec2(cj, ci), behind_lo))
+                                          && all(lessThanEqual(vec2(cj, ci), behind_hi))));
 #ifdef RK_SILHOUETTES
-                behind_covers = behind_covers && lift == 0.0;
+        behind_covers = behind_covers && lift == 0.0;
 #endif
-                failed = !behind_covers;
-            }
-            covered = !failed;
-        }
+        bool failed = covered && !own_covers && !behind_covers;
+        covered = covered && !failed;
         // 4. the landing's cell, exactly, on to where the ray leaves it (the quad is in hand, so
         // the part ahead of the point is solved too): from the point where its cone covered the
         // step behind it (5.), else from t_a where the cell holds it, else (after a longer step
