@@ -232,8 +232,8 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     float rest_t = 2.0 * rest_budget * t_texel;
     // the uniforms the loop needs, read before it (the loop counts max_steps down, and the longer
     // step's factor is taken at least 1, the parameter's minimum): a SIMD CPU's shader reads a
-    // uniform inside divergent control flow lane by lane, every step (on llvmpipe, 5 % of the
-    // bricks frame at 70°: 0.953× its time)
+    // uniform inside divergent control flow lane by lane, every step (on llvmpipe, reading them
+    // here made the bricks frame at 70° 0.953× as long)
     float over = max(overrelax, 1.0);
     float t_b = t_max;     // the point fetched next
     float t_a = t_max;     // the ray is free of crossings on [t_a, t_max]
