@@ -91,11 +91,12 @@ float rk_quad_bilinear(vec4 v, float px, float py) {
 }
 
 // One axis of the cells, in float arithmetic: x(t) = t·rate + base is the shifted texel
-// coordinate (u·n − 0.5) of the ray's point, its cell floor(x) clamped to [lo, hi] (−1 and n − 1
-// on a clamped field, where those cells reach to infinity); the ray, going down, leaves cell c
+// coordinate (u·n − 0.5) of the ray's point, its cell floor(x), on a clamped field clamped to
+// [lo, hi] = [−1, n − 1], where those cells reach to infinity; the ray, going down, leaves cell c
 // at t = c·k + exit_at and enters it at t = c·k + entry_at (k = 1/(n·V), rk_cell_exit's
-// boundaries), never (∓3e38) from the cell `never_exit` (`never_entry`). A tiling field (`wrap`)
-// has no such cells: where the program is built for its field (RK_WRAP), those tests fold away.
+// boundaries), on a clamped field never (∓3e38) from the cell `never_exit` (`never_entry`). A
+// tiling field (`wrap`) has no such cells: where the program is built for its field (RK_WRAP),
+// those tests fold away.
 struct RkAxis {
     bool wrap;
     float rate;
@@ -116,16 +117,16 @@ RkAxis rk_axis(float p0, float velocity, int n, bool wrap, float t_max) {
     axis.wrap = wrap;
     axis.rate = velocity * fn;
     axis.base = p0 * fn - 0.5;
-    axis.lo = wrap ? -3.0e38 : -1.0;
-    axis.hi = wrap ? 3.0e38 : fn - 1.0;
+    axis.lo = -1.0;
+    axis.hi = fn - 1.0;
     float k = step != 0 ? 1.0 / (fn * velocity) : 0.0;
     float o = p0 * fn * k;
     axis.k = k;
     axis.exit_at = step == 0 ? -3.0e38 : (step > 0 ? 1.5 : 0.5) * k - o;
     axis.entry_at = step == 0 ? 3.0e38 : (step > 0 ? 0.5 : 1.5) * k - o;
-    // a cell no float reaches where nothing is never (a tiling field, or no motion: k = 0)
-    axis.never_exit = (wrap || step == 0) ? 0.5 : (step > 0 ? fn - 1.0 : -1.0);
-    axis.never_entry = (wrap || step == 0) ? 0.5 : (step > 0 ? -1.0 : fn - 1.0);
+    // a cell no float reaches where nothing is never (no motion: k = 0)
+    axis.never_exit = step == 0 ? 0.5 : (step > 0 ? fn - 1.0 : -1.0);
+    axis.never_entry = step == 0 ? 0.5 : (step > 0 ? -1.0 : fn - 1.0);
     return axis;
 }
 
@@ -212,11 +213,11 @@ RkHit rk_iterative_robust(RkRay ray, float budget, float overrelax, int max_step
     bool ahead_i = ray.V.y < 0.0;
     float kj = ahead_j ? 1.0 : 0.0;
     float ki = ahead_i ? 1.0 : 0.0;
-    vec2 corner_lo = wrap ? vec2(-3.0e38) : vec2(-kj, -ki);
-    vec2 corner_hi = wrap ? vec2(3.0e38) : fsize - 1.0 - vec2(kj, ki);
+    vec2 corner_lo = vec2(-kj, -ki);
+    vec2 corner_hi = fsize - 1.0 - vec2(kj, ki);
     // 5.: the corner across the cell from it, the one the ray comes from
-    vec2 behind_lo = wrap ? vec2(-3.0e38) : vec2(kj, ki) - 1.0;
-    vec2 behind_hi = wrap ? vec2(3.0e38) : fsize - 2.0 + vec2(kj, ki);
+    vec2 behind_lo = vec2(kj, ki) - 1.0;
+    vec2 behind_hi = fsize - 2.0 + vec2(kj, ki);
     vec2 m = t_max * ray.V.xy;
     float s16 = s * (1.0 / 65535.0);  // s per 16-bit height code
     float c2_rate = s16 * ax.rate * ay.rate;

@@ -392,8 +392,9 @@ ${reliefGlsl()}`)
     }
     shader.fragmentShader = fragment;
   };
-  material.defines = { ...(material.defines || {}), ...reliefDefines(baked) };
-  const key = `reliefkit-${METHOD.name}-wrap${reliefDefines(baked).RK_WRAP}`;
+  const defines = reliefDefines(baked);
+  material.defines = { ...(material.defines || {}), ...defines };
+  const key = `reliefkit-${METHOD.name}-wrap${defines.RK_WRAP}`;
   material.customProgramCacheKey = () => key;
   material.needsUpdate = true;
   return material;
